@@ -4,12 +4,23 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 from cropsight.cli import app
 from cropsight.errors import InputError
-from cropsight.eval.bench import BENCHES, bench_cache_dir, bench_set, markdown_table, run_bench
+from cropsight.eval.bench import (
+    BENCHES,
+    bench_cache_dir,
+    bench_set,
+    cwfid_vegetation_iou,
+    data_root,
+    linear_fit_r2,
+    markdown_table,
+    peese_lettuce,
+    run_bench,
+)
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -44,8 +55,8 @@ def test_bench_sets_are_deterministic_and_cached():
 
 def test_greenhouse_bench_metrics_are_finite():
     rows = run_bench(("greenhouse",), frames=1, settings=("default",), scale=0.5)
-    assert {r.metric for r in rows} == {"pot height MAE (mm)", "pot height RMSE (mm)",
-                                        "pot height R²"}
+    assert {"pot height MAE (mm)", "pot height RMSE (mm)", "pot height R² (linear fit)",
+            "pot height R² (1:1 line)"} <= {r.metric for r in rows}
     mae = next(r for r in rows if r.metric == "pot height MAE (mm)")
     assert math.isfinite(mae.ours) and 0 <= mae.ours < 100 and mae.n >= 3
     assert markdown_table(rows).count("\n") == 2 + len(rows)
@@ -59,3 +70,57 @@ def test_bad_bench_requests_raise():
         bench_set("rows", "default", 0)
     with pytest.raises(InputError, match="no bench set"):
         bench_set("rows", "rainy", 1)
+
+
+def test_harvest_bench_scores_in_the_ground_frame():
+    rows = {r.metric: r for r in run_bench(("harvest",), frames=1, settings=("default",),
+                                           scale=0.5)}
+    assert set(rows) == {"superpixel F1", "route angle error (deg)", "route offset error (cm)",
+                         "crop height error (m)", "height MAE (mm)",
+                         "height relative error (%)", "area share error (points)"}
+    assert 0.5 < rows["superpixel F1"].ours <= 1.0
+    # the rows are the scorer's ground-frame, per-cell errors at the frame's true pose
+    from cropsight.eval.scoring import harvest_errors
+    from cropsight.harvest import HarvestConfig, HarvestState, process
+
+    item = bench_set("harvest", "default", 1, 0.5)[0]
+    res = process(item.frame, HarvestState(HarvestConfig()), HarvestConfig())
+    e = harvest_errors(res.to_dict(), item.truth, item.T_ground_camera, grid=res.grid,
+                       states=res.states)
+    assert rows["route angle error (deg)"].ours == pytest.approx(e["route_angle_error_deg"])
+    assert rows["route offset error (cm)"].ours == pytest.approx(100 * e["route_offset_error_m"])
+    assert rows["crop height error (m)"].ours == pytest.approx(e["cell_height_error_m"])
+    assert rows["height MAE (mm)"].ours == pytest.approx(1000 * e["cell_height_error_m"])
+    assert rows["route angle error (deg)"].ours < 10.0
+
+
+def test_linear_fit_r2_is_the_squared_correlation():
+    t = np.array([0.1, 0.2, 0.3, 0.4])
+    assert linear_fit_r2(2 * t + 0.05, t) == pytest.approx(1.0)  # biased but linear
+    e = np.array([0.12, 0.18, 0.33, 0.39])
+    assert linear_fit_r2(e, t) == pytest.approx(np.corrcoef(e, t)[0, 1] ** 2)
+    assert math.isnan(linear_fit_r2(t[:1], t[:1]))
+    assert math.isnan(linear_fit_r2(np.ones(4), t))  # no spread
+    with pytest.raises(InputError, match="differ in shape"):
+        linear_fit_r2(t, t[:3])
+
+
+def test_real_sets_are_skipped_when_absent(tmp_path, monkeypatch):
+    monkeypatch.setenv("CROPSIGHT_DATA", str(tmp_path))
+    assert data_root() == tmp_path
+    rows = run_bench(("rows",), frames=1, settings=("default",), scale=0.5)
+    assert "CRDA on CRBD" not in {r.metric for r in rows}
+
+
+def test_cwfid_vegetation_iou(dataset):
+    iou, n = cwfid_vegetation_iou(dataset("cwfid-train"))
+    assert n >= 30 and 0.6 < iou <= 1.0
+
+
+def test_peese_lettuce_runs_end_to_end(dataset):
+    rows = {m: (v, n) for m, v, n in peese_lettuce(dataset("peese-lettuce-rgbd"))}
+    count, frames = rows["PEESE plants per frame (fx 385 px assumed)"]
+    assert frames == 5 and count >= 25
+    first = rows["PEESE median plant height, first day (mm)"][0]
+    last = rows["PEESE median plant height, last day (mm)"][0]
+    assert 5 < first < last < 400  # two weeks of growth

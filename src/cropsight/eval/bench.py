@@ -10,8 +10,11 @@ more weeds and worse light for rows and weeding; bigger touching groups and a ti
 camera for greenhouse). Sets are cached as pickles under ``user_cache_dir()/bench``
 (``$CROPSIGHT_CACHE``), keyed by app, setting, size, scale and the cropsight version.
 
-Real sets in ``$CROPSIGHT_DATA`` or ``../shared/data`` when present: CRBD (``crbd-odd``,
-CRDA of the detected rows, 002_/CRBD's metric).
+Real sets in ``$CROPSIGHT_DATA`` or ``../shared/data`` when present (default setting only;
+skipped when absent): CRBD (``crbd-odd``, CRDA of the detected rows, 002_/CRBD's metric),
+CWFID (``cwfid-train``, vegetation IoU of ExG + Otsu against the masks) and PEESE lettuce
+(``peese-lettuce-rgbd``: the greenhouse app end to end on the 5 dated RealSense frames,
+plant count and median height; no hand-measured truth, intrinsics assumed).
 
 :data:`BENCHES` maps each application to its set builder and scorer; each row of the
 result is (app, setting, metric, ours, paper, n). ``markdown_table`` writes them.
@@ -33,7 +36,8 @@ from cropsight.errors import InputError
 
 __all__ = ["BenchRow", "BenchSpec", "BENCHES", "BENCH_FIRST_SEED", "SETTINGS", "PAPER",
            "bench_set", "bench_cache_dir", "run_bench", "markdown_table", "data_root",
-           "harvest_scene", "rows_scene", "weeding_scene", "greenhouse_scene"]
+           "harvest_scene", "rows_scene", "weeding_scene", "greenhouse_scene",
+           "cwfid_vegetation_iou", "peese_lettuce", "linear_fit_r2", "PEESE_INTRINSICS"]
 
 SETTINGS = ("default", "hard")
 #: first scene seed per application (see the module docstring)
@@ -43,26 +47,46 @@ SETTING_SEED_STEP = 500
 BENCH_FORMAT = 1
 #: 003_ Eq. 10: a frame is segmented successfully when the crop-pixel IoU exceeds this
 SEGMENTATION_SUCCESS_IOU = 0.75
-#: the papers' reported figures (text), by (app, metric)
+#: the papers' reported figures (text), by (app, metric). 002_'s d is the closed-loop
+#: distance to the row of its own runs (O / S paths; 7.18 / 8.00 cm, SD 4.67 / 5.82 cm were
+#: the compared method [30]'s); 003_'s recall after classification is its true-positive
+#: detection rate, the extraction recall is before classification (Table 2).
 PAPER = {
     ("harvest", "superpixel F1"): "0.896 (000_)",
     ("harvest", "route angle error (deg)"): "1.97 (000_)",
+    ("harvest", "route offset error (cm)"): "-",
     ("harvest", "crop height error (m)"): "0.054 (000_)",
     ("harvest", "height MAE (mm)"): "54.71 (001_)",
     ("harvest", "height relative error (%)"): "12.07 (001_)",
     ("harvest", "area share error (points)"): "-",
     ("rows", "θ error mean (deg)"): "0.7 (002_)",
     ("rows", "θ error SD (deg)"): "1.5 (002_)",
-    ("rows", "d error mean (cm)"): "-",
-    ("rows", "d error SD (cm)"): "4.67 (002_)",
+    ("rows", "d error mean (cm)"): "3.85 O / 3.00 S, closed-loop d (002_)",
+    ("rows", "d error SD (cm)"): "2.44 O / 1.92 S, closed-loop d (002_)",
     ("rows", "CRDA on CRBD"): "-",
-    ("weeding", "segmentation success (%)"): "87 → 9x, fusion (003_)",
-    ("weeding", "crop recall (%)"): "93.9 broccoli (003_)",
-    ("weeding", "FDR (%)"): "1.1 / 4.x (003_)",
+    ("weeding", "segmentation success (%)"): "96.6 broccoli / 92.4 lettuce, fusion (003_)",
+    ("weeding", "extraction recall (%)"): "93.9 broccoli / 95.2 lettuce (003_)",
+    ("weeding", "crop recall (%)"): "91.7 broccoli / 90.8 lettuce (003_)",
+    ("weeding", "FDR (%)"): "1.1 broccoli / 4.0 lettuce (003_)",
     ("weeding", "stem MAE (mm)"): "26.8 broccoli / 7.4 lettuce (003_)",
-    ("greenhouse", "pot height MAE (mm)"): "3.4 group (004_)",
-    ("greenhouse", "pot height RMSE (mm)"): "2.8 plant / ~4 group (004_)",
-    ("greenhouse", "pot height R²"): "0.96 plant / 0.99 group (004_)",
+    ("weeding", "CWFID vegetation IoU (ExG + Otsu)"): "-",
+    ("greenhouse", "pot height MAE (mm)"): "2.5-3.4 plant / 3.4 group (004_)",
+    ("greenhouse", "pot height RMSE (mm)"): "2.8-4 plant / ~4 group (004_)",
+    ("greenhouse", "pot height R² (linear fit)"): "0.96-0.99 plant / 0.99 group (004_)",
+    ("greenhouse", "pot height R² (1:1 line)"): "-",
+}
+#: PEESE lettuce: RealSense D4xx intrinsics at 640×480, ASSUMED (not published with the set)
+PEESE_INTRINSICS = dict(fx=385.0, fy=385.0, cx=319.5, cy=239.5, width=640, height=480)
+#: PEESE lettuce bed: the greenhouse app set for a hydroponic lettuce bed seen from ~2 m
+#: (green hue range, local bed reference, touching heads split) — tests/greenhouse's setting
+PEESE_GREENHOUSE = {
+    "segmentation": {"hue_min_ratio": 0.9, "hue_max_ratio": 0.45, "saturation_min_ratio": 0.3,
+                     "max_height_m": 0.4},
+    "height": {"reference": "local"},
+    "pots": {"min_area_m2": 0.002, "max_single_area_m2": 0.08, "split_touching": True,
+             "split_min_distance_m": 0.07},
+    "growth": {"match_in": "image"},
+    "image_roi_ratio": (0.0, 0.16, 1.0, 0.85),
 }
 
 
@@ -196,12 +220,15 @@ def _rows_out(app: str, setting: str, metrics: list[tuple[str, float, int]]) -> 
 
 
 def bench_harvest(items: list[Any], setting: str) -> list[BenchRow]:
-    """000_/001_: superpixel F1, route angle error, crop height error (m, mm, relative),
-    lodging area share error (percentage points, mean over the three states)."""
+    """000_/001_: superpixel F1; route angle (deg) and offset (cm) error in the ground frame;
+    crop height error per 10 cm ROI cell against the GT mean canopy top at each frame's
+    pose (m, mm, relative; :func:`cropsight.eval.scoring.harvest_grid_errors`, as
+    ``benchmarks/bench_harvest.py``); lodging area share error (percentage points, mean of
+    the three states, over the same cells)."""
     import cv2
 
     from cropsight.eval.metrics import precision_recall_f1
-    from cropsight.eval.scoring import harvest_errors
+    from cropsight.eval.scoring import HARVEST_STATES, harvest_errors
     from cropsight.harvest import HarvestConfig, HarvestState, default_model, process
     from cropsight.harvest.default_model import scene_mask
     from cropsight.harvest.segmentation import (
@@ -212,22 +239,18 @@ def bench_harvest(items: list[Any], setting: str) -> list[BenchRow]:
 
     model = default_model()
     cfg = HarvestConfig()
-    angle, height, rel, share = [], [], [], []
+    angle, offset, height, rel, share = [], [], [], [], []
     pred_all, true_all = [], []
     for item in items:
         res = process(item.frame, HarvestState(cfg, model), cfg)
-        rec = res.to_dict()
-        e = harvest_errors(rec, item.truth)
+        e = harvest_errors(res.to_dict(), item.truth, item.T_ground_camera, config=cfg,
+                           grid=res.grid, states=res.states)
         angle.append(e["route_angle_error_deg"])
-        height.append(e["crop_height_error_m"])
-        if e.get("true_crop_height_m", 0.0) > 0:
-            rel.append(e["crop_height_error_m"] / e["true_crop_height_m"])
-        shares = item.truth["roi_shares"]
-        crop = sum(shares[k] for k in ("upright_ratio", "inclined_ratio", "lodged_ratio"))
-        if res.lodging.get("ok") and crop > 0:
-            share.append(100 * np.mean([abs(res.lodging[k] - shares[k] / crop)
-                                        for k in ("upright_ratio", "inclined_ratio",
-                                                  "lodged_ratio")]))
+        offset.append(e["route_offset_error_m"])
+        height.append(e["cell_height_error_m"])
+        rel.append(e["cell_height_relative_error_ratio"])
+        if res.lodging.get("ok"):
+            share.append(100 * np.mean([e[f"{k}_share_error_ratio"] for k in HARVEST_STATES]))
         labels, _ = compute_superpixels(item.frame.left, model.segmentation)
         mask = cv2.resize(scene_mask(item.labels), labels.shape[::-1],
                           interpolation=cv2.INTER_NEAREST)
@@ -238,11 +261,13 @@ def bench_harvest(items: list[Any], setting: str) -> list[BenchRow]:
         true_all.append(y[k] == 1)
     f1 = precision_recall_f1(np.concatenate(pred_all), np.concatenate(true_all)).f1
     a, na = _nanmean(angle)
+    o, no = _nanmean(offset)
     h, nh = _nanmean(height)
     r, nr = _nanmean(rel)
     s, ns = _nanmean(share)
     return _rows_out("harvest", setting, [
         ("superpixel F1", f1, len(items)), ("route angle error (deg)", a, na),
+        ("route offset error (cm)", 100 * o, no),
         ("crop height error (m)", h, nh), ("height MAE (mm)", 1000 * h, nh),
         ("height relative error (%)", 100 * r, nr), ("area share error (points)", s, ns)])
 
@@ -284,16 +309,25 @@ def _crbd_crda(root: Path, limit: int) -> tuple[float, int]:
 
 
 def bench_weeding(items: list[Any], setting: str) -> list[BenchRow]:
-    """003_: segmentation success (vegetation IoU > 0.75), crop recall, FDR, stem MAE (mm)."""
+    """003_: segmentation success (crop-pixel IoU > 0.75, Eq. 10), extraction recall (every
+    detected plant, before classification), crop recall (plants classified crop by the
+    shipped classifier of the scene's crop), FDR (of those),
+    stem MAE (mm); CWFID vegetation IoU (real) in the default setting when present."""
     from cropsight.eval.metrics import iou
     from cropsight.eval.scoring import weeding_errors
     from cropsight.synth.weeding import WeedingClass
     from cropsight.weeding import WeedingConfig, WeedingPipeline
 
-    pipeline = WeedingPipeline(WeedingConfig())
-    success, recall, fdr, stem = [], [], [], []
-    for item in items:
-        res = pipeline.process(item.frame)
+    # each scene is classified with the shipped classifier of its crop (003_ trains one per
+    # species); the crop is the scene config's, redrawn from the item's seed
+    pipelines: dict[str, Any] = {}
+    first = BENCH_FIRST_SEED["weeding"] + SETTING_SEED_STEP * SETTINGS.index(setting)
+    success, extraction, recall, fdr, stem = [], [], [], [], []
+    for i, item in enumerate(items):
+        crop = weeding_scene(np.random.default_rng(first + i), setting, 1.0).crop
+        if crop not in pipelines:
+            pipelines[crop] = WeedingPipeline(WeedingConfig(default_crop=crop))
+        res = pipelines[crop].process(item.frame)
         # 003_ Eq. 10 scores crop plant pixels: labelled weed pixels are left out of the
         # segmentation (as in benchmarks/bench_weeding.py), crop pixels are the truth.
         truth_crop = item.labels == WeedingClass.CROP
@@ -301,20 +335,47 @@ def bench_weeding(items: list[Any], setting: str) -> list[BenchRow]:
         veg = res.vegetation if res.vegetation is not None else np.zeros_like(truth_crop)
         success.append(float(iou(veg & ~truth_weed, truth_crop) > SEGMENTATION_SUCCESS_IOU))
         err = weeding_errors(res.to_dict(), item.truth, item.frame.camera.fx)
+        extraction.append(err["extraction_recall_ratio"])
         recall.append(err["crop_recall_ratio"])
         fdr.append(err["false_detection_ratio"])
         stem.append(err["stem_error_mm"])
     s, ns = _nanmean(success)
+    x, nx = _nanmean(extraction)
     r, nr = _nanmean(recall)
     f, nf = _nanmean(fdr)
     m, nm = _nanmean(stem)
-    return _rows_out("weeding", setting, [
-        ("segmentation success (%)", 100 * s, ns), ("crop recall (%)", 100 * r, nr),
-        ("FDR (%)", 100 * f, nf), ("stem MAE (mm)", m, nm)])
+    out = [("segmentation success (%)", 100 * s, ns), ("extraction recall (%)", 100 * x, nx),
+           ("crop recall (%)", 100 * r, nr), ("FDR (%)", 100 * f, nf), ("stem MAE (mm)", m, nm)]
+    root = data_root()
+    if setting == "default" and root is not None and (root / "cwfid-train").is_dir():
+        out.append(("CWFID vegetation IoU (ExG + Otsu)", *cwfid_vegetation_iou(
+            root / "cwfid-train")))
+    return _rows_out("weeding", setting, out)
+
+
+def cwfid_vegetation_iou(root: Path) -> tuple[float, int]:
+    """Mean vegetation IoU of ExG + Otsu over CWFID's images (masks: 0 = vegetation)."""
+    import cv2
+
+    from cropsight.eval.metrics import iou
+    from cropsight.vision import otsu_vegetation_mask
+
+    scores = []
+    for path in sorted((root / "images").glob("*_image.png")):
+        mask = cv2.imread(str(root / "masks" / path.name.replace("_image", "_mask")),
+                          cv2.IMREAD_GRAYSCALE)
+        if mask is None:
+            continue
+        rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
+        scores.append(iou(otsu_vegetation_mask(rgb), mask == 0))
+    return (float(np.mean(scores)) if scores else math.nan), len(scores)
 
 
 def bench_greenhouse(items: list[Any], setting: str) -> list[BenchRow]:
-    """004_: pot height MAE, RMSE (mm) and R² over the matched pots of every frame."""
+    """004_: pot height MAE, RMSE (mm) and R² over the matched pots of every frame: R² of the
+    linear fit of estimated on true heights (004_ Fig. 36's "correlation R²", the squared
+    Pearson r) and of the 1:1 line (1 − SS_res/SS_tot, which bias also lowers). PEESE
+    lettuce (real) in the default setting when present: plants per frame, median height."""
     from cropsight.eval.metrics import mae, r2, rmse
     from cropsight.eval.scoring import greenhouse_errors
     from cropsight.greenhouse import GreenhouseConfig, GreenhouseState, process
@@ -330,10 +391,46 @@ def bench_greenhouse(items: list[Any], setting: str) -> list[BenchRow]:
     e, t = np.concatenate(est), np.concatenate(true)
     n = int(e.size)
     nan = math.nan
-    return _rows_out("greenhouse", setting, [
-        ("pot height MAE (mm)", 1000 * mae(e, t) if n else nan, n),
-        ("pot height RMSE (mm)", 1000 * rmse(e, t) if n else nan, n),
-        ("pot height R²", r2(e, t) if n > 1 else nan, n)])
+    out = [("pot height MAE (mm)", 1000 * mae(e, t) if n else nan, n),
+           ("pot height RMSE (mm)", 1000 * rmse(e, t) if n else nan, n),
+           ("pot height R² (linear fit)", linear_fit_r2(e, t), n),
+           ("pot height R² (1:1 line)", r2(e, t) if n > 1 else nan, n)]
+    root = data_root()
+    if setting == "default" and root is not None and (root / "peese-lettuce-rgbd").is_dir():
+        out.extend(peese_lettuce(root / "peese-lettuce-rgbd"))
+    return _rows_out("greenhouse", setting, out)
+
+
+def linear_fit_r2(estimated: np.ndarray, true: np.ndarray) -> float:
+    """R² of the least-squares line of ``estimated`` on ``true`` (N,): the squared Pearson
+    correlation; NaN with fewer than 2 pairs or no spread."""
+    e, t = np.asarray(estimated, np.float64), np.asarray(true, np.float64)
+    if e.shape != t.shape:
+        raise InputError(f"estimated {e.shape} and true {t.shape} heights differ in shape")
+    if e.size < 2 or np.std(e) == 0 or np.std(t) == 0:
+        return math.nan
+    return float(np.corrcoef(e, t)[0, 1] ** 2)
+
+
+def peese_lettuce(root: Path) -> list[tuple[str, float, int]]:
+    """The greenhouse app on PEESE's dated frames (intrinsics ASSUMED: PEESE_INTRINSICS):
+    mean plants per frame, median plant height (mm) in the first and the last frame."""
+    from cropsight.camera import Intrinsics
+    from cropsight.greenhouse import GreenhouseConfig, process
+    from cropsight.greenhouse.series import find_series, read_frame
+
+    cam = Intrinsics(**PEESE_INTRINSICS)
+    cfg = GreenhouseConfig().replace(**PEESE_GREENHOUSE)
+    results = [process(read_frame(item, cam), config=cfg) for item in find_series([root])]
+    ok = [r for r in results if r.ok and len(r.heights_m)]
+    if not ok:
+        return [("PEESE plants per frame (fx 385 px assumed)", math.nan, 0)]
+    return [("PEESE plants per frame (fx 385 px assumed)",
+             float(np.mean([len(r.heights_m) for r in ok])), len(ok)),
+            ("PEESE median plant height, first day (mm)",
+             1000 * float(np.median(ok[0].heights_m)), len(ok[0].heights_m)),
+            ("PEESE median plant height, last day (mm)",
+             1000 * float(np.median(ok[-1].heights_m)), len(ok[-1].heights_m))]
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,6 +1,7 @@
 """``--rerun FILE.rrd``: images, depth and scalar series of a run on a rerun timeline.
 
-Optional extra (``pip install 'cropsight[rerun]'``). Each frame is logged at its stream
+Optional extra (``pip install 'cropsight[rerun]'``, rerun-sdk ≥ 0.23: ``set_time`` and
+``Scalars``; tested with 0.41). Each frame is logged at its stream
 position (timeline ``frame``) and time (timeline ``t_s``): the image, the depth (metres),
 and every numeric leaf of the record (``route.angle_deg``...) as a scalar series.
 """
@@ -52,5 +53,6 @@ class RerunLogger:
                 rec.log(f"series/{name}", rr.Scalars(value))
 
     def close(self) -> None:
-        """Flush the file."""
+        """Flush and finish the file (its footer and manifest are written on disconnect)."""
         self.recording.flush()
+        self.recording.disconnect()
