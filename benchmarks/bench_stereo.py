@@ -2,9 +2,13 @@
 
 Prints bad-1/bad-2 on non-occluded pixels (invalid counted as wrong) and density for both
 presets and a plain SGBM, then median wall and CPU times of ``fast`` and ``quality``
-against a raw ``cv2.StereoSGBM.compute`` with the same matching settings (run
-interleaved), on the 450×375 pair and on the pair upscaled to 960×540 (disparities ×2.13,
-128 searched). Cones: Scharstein & Szeliski, CVPR 2003.
+against a raw ``cv2.StereoSGBM.compute`` with the same matching settings (same SGBM
+parameters, same uint8 input: grey for ``fast``, RGB for ``quality``), run interleaved, on
+the 450×375 pair and on the pair upscaled to 960×540 (disparities ×2.13, 128 searched).
+Both sides' times include the int16 → float32 pixel conversion (NaN where invalid), which
+any usable result needs. A third timing, the raw SGBM on the pair padded as the preset
+pads it, shows how much of the ratio the padding alone costs.
+Cones: Scharstein & Szeliski, CVPR 2003.
 Run: ``python benchmarks/bench_stereo.py [DATA_ROOT]``.
 """
 
@@ -18,12 +22,13 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from cropsight.depth import StereoConfig, create_sgbm, match_stereo
+from cropsight.depth import StereoConfig, create_sgbm, left_padding_px, match_stereo
 from cropsight.eval.metrics import bad_pixel_rate, disparity_density
 
-REPEATS = 15
+REPEATS = 21
 BIG_SIZE = (960, 540)
 BIG_NUM_DISPARITIES = 128
+SGBM_DISPARITY_SCALE = 16.0
 
 
 def _data_root() -> Path:
@@ -38,30 +43,39 @@ def _rgb(path: Path) -> np.ndarray:
     return cv2.cvtColor(np.clip(bgr, 0, 255).astype(np.uint8), cv2.COLOR_BGR2RGB)
 
 
-def _interleaved_times_s(ours, peer) -> tuple[float, float, float, float]:
-    """Median wall and CPU (process) times of ``ours`` and ``peer``, run alternately so a
-    load change on a shared machine hits both: (wall ours, wall peer, cpu ours, cpu peer)."""
-    ours(), peer()
-    wall = {ours: [], peer: []}
-    cpu = {ours: [], peer: []}
+def _interleaved_times_s(*fns) -> tuple[list[float], list[float]]:
+    """Median wall and CPU (process, all threads) times of each of ``fns``, run in turn
+    ``REPEATS`` times so a load change on a shared machine hits all: (walls, cpus)."""
+    for fn in fns:
+        fn()
+    wall = [[] for _ in fns]
+    cpu = [[] for _ in fns]
     for _ in range(REPEATS):
-        for fn in (ours, peer):
+        for i, fn in enumerate(fns):
             c0, t0 = time.process_time(), time.perf_counter()
             fn()
-            wall[fn].append(time.perf_counter() - t0)
-            cpu[fn].append(time.process_time() - c0)
-    return (float(np.median(wall[ours])), float(np.median(wall[peer])),
-            float(np.median(cpu[ours])), float(np.median(cpu[peer])))
+            wall[i].append(time.perf_counter() - t0)
+            cpu[i].append(time.process_time() - c0)
+    return [float(np.median(w)) for w in wall], [float(np.median(c)) for c in cpu]
 
 
-def _raw_sgbm(config: StereoConfig, left: np.ndarray, right: np.ndarray):
-    """The peer: one plain SGBM run with the preset's matching settings, no padding/filters."""
-    use_color = config.use_color
-    a, b = (left, right) if use_color or left.ndim == 2 else (
-        cv2.cvtColor(left, cv2.COLOR_RGB2GRAY), cv2.cvtColor(right, cv2.COLOR_RGB2GRAY)
-    )
-    sgbm = create_sgbm(config, 3 if use_color else 1)
-    return lambda: sgbm.compute(a, b)
+def _raw_sgbm(config: StereoConfig, left: np.ndarray, right: np.ndarray, pad: int = 0):
+    """The peer: one plain SGBM run with the preset's matching settings, no filters, then
+    the same int16 → float32 pixels (NaN where invalid) conversion as ours. With ``pad``
+    the pair is first padded on the left as the preset pads it (padding cost alone)."""
+    sgbm = create_sgbm(config, 3 if left.ndim == 3 else 1)
+    invalid_below = config.min_disparity_px * SGBM_DISPARITY_SCALE
+    if pad:
+        left, right = (cv2.copyMakeBorder(x, 0, 0, pad, 0, cv2.BORDER_REPLICATE)
+                       for x in (left, right))
+
+    def run() -> np.ndarray:
+        raw = sgbm.compute(left, right)[:, pad:]
+        disparity = np.multiply(raw, np.float32(1.0 / SGBM_DISPARITY_SCALE), dtype=np.float32)
+        np.copyto(disparity, np.float32(np.nan), where=raw < invalid_below)
+        return disparity
+
+    return run
 
 
 def main() -> None:
@@ -76,7 +90,7 @@ def main() -> None:
     plain = StereoConfig().replace(pad_left_border=False)
     rows = [("plain SGBM (fast settings)", plain)] + [
         (f"cropsight {name}", StereoConfig.preset(name)) for name in ("fast", "quality")
-    ]
+    ] + [("fast, whole band padded", StereoConfig.preset("fast").replace(pad_left_fraction=1.0))]
     for label, cfg in rows:
         d = match_stereo(left, right, cfg).disparity
         b1, b2 = (100 * bad_pixel_rate(d, gt, t, mask=nonocc) for t in (1.0, 2.0))
@@ -85,9 +99,11 @@ def main() -> None:
     big_l = cv2.resize(left, BIG_SIZE, interpolation=cv2.INTER_CUBIC)
     big_r = cv2.resize(right, BIG_SIZE, interpolation=cv2.INTER_CUBIC)
     print(f"\n{REPEATS} interleaved runs each, medians; {cv2.getNumThreads()} OpenCV threads for "
-          "both; CPU = process time (all threads), less sensitive to other load than wall")
-    header = (f"{'input':10s} {'preset':8s} {'ours ms':>8s} {'raw ms':>8s} {'ratio':>6s} "
-              f"{'ours CPU':>9s} {'raw CPU':>8s} {'ratio':>6s}")
+          "all; CPU = process time (all threads), less sensitive to other load than wall; "
+          "'raw+pad' = the raw SGBM on the pair padded as the preset pads it")
+    header = (f"{'input':8s} {'preset':8s} {'pad':>4s} {'ours ms':>8s} {'raw ms':>7s} "
+              f"{'ratio':>6s} {'ours CPU':>9s} {'raw CPU':>8s} {'ratio':>6s} "
+              f"{'raw+pad CPU':>12s}")
     print(f"{header} target")
     for size_label, (rgb_l, rgb_r), extra in (
         ("450x375", (left, right), {}),
@@ -98,12 +114,15 @@ def main() -> None:
             a, b = rgb_l, rgb_r
             if not cfg.use_color:  # both sides get the grey pair they match on
                 a, b = (cv2.cvtColor(x, cv2.COLOR_RGB2GRAY) for x in (a, b))
-            w_ours, w_raw, c_ours, c_raw = _interleaved_times_s(
-                lambda cfg=cfg, a=a, b=b: match_stereo(a, b, cfg), _raw_sgbm(cfg, a, b)
+            pad = left_padding_px(cfg)
+            (w_ours, w_raw, _), (c_ours, c_raw, c_pad) = _interleaved_times_s(
+                lambda cfg=cfg, a=a, b=b: match_stereo(a, b, cfg),
+                _raw_sgbm(cfg, a, b), _raw_sgbm(cfg, a, b, pad),
             )
-            print(f"{size_label:10s} {name:8s} {1e3 * w_ours:8.1f} {1e3 * w_raw:8.1f} "
+            print(f"{size_label:8s} {name:8s} {pad:4d} {1e3 * w_ours:8.1f} {1e3 * w_raw:7.1f} "
                   f"{w_ours / w_raw:6.2f} {1e3 * c_ours:9.1f} {1e3 * c_raw:8.1f} "
-                  f"{c_ours / c_raw:6.2f} ≤ {target}")
+                  f"{c_ours / c_raw:6.2f} {c_pad / c_raw:11.2f}× ≤ {target}")
+
 
 if __name__ == "__main__":
     main()

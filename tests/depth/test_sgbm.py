@@ -12,7 +12,7 @@ from stereo_pairs import ramp_pair, shifted_pair
 from cropsight.camera.frame import Frame
 from cropsight.camera.intrinsics import Intrinsics
 from cropsight.camera.stereo import StereoRig
-from cropsight.depth import StereoConfig, match_frame, match_stereo
+from cropsight.depth import StereoConfig, left_padding_px, match_frame, match_stereo
 from cropsight.errors import CalibrationError, ConfigError, InputError
 from cropsight.eval.metrics import bad_pixel_rate, disparity_density
 
@@ -45,14 +45,40 @@ def test_plane_ramp_recovered(rng, preset, channels):
 
 
 def test_padding_matches_left_band(rng):
-    base_cfg = StereoConfig()
+    whole = StereoConfig().replace(pad_left_fraction=1.0)
     left, right = shifted_pair(rng, shift_px=4)
-    band = slice(8, base_cfg.num_disparities)  # partners exist there (x ≥ shift)
-    padded = match_stereo(left, right, base_cfg)
-    plain = match_stereo(left, right, base_cfg.replace(pad_left_border=False))
+    band = slice(8, whole.num_disparities)  # partners exist there (x ≥ shift)
+    padded = match_stereo(left, right, whole)
+    plain = match_stereo(left, right, whole.replace(pad_left_border=False))
     assert np.isnan(plain.disparity[:, band]).mean() > 0.9
     assert np.isfinite(padded.disparity[:, band]).mean() > 0.99
     assert np.nanmax(np.abs(padded.disparity[:, band] - 4)) <= 0.25
+
+
+def test_partial_padding_leaves_only_the_far_band_unmatched(rng):
+    """``fast`` pads 3/4 of the search range: the leftmost quarter stays NaN, the rest of
+    the band is matched as with whole-band padding."""
+    fast = StereoConfig.preset("fast")
+    unpadded_px = fast.num_disparities - left_padding_px(fast)
+    assert unpadded_px == fast.num_disparities // 4
+    left, right = shifted_pair(rng, shift_px=4)
+    res = match_stereo(left, right, fast)
+    assert np.isnan(res.disparity[:, :unpadded_px]).all()
+    band = slice(unpadded_px, fast.num_disparities)
+    assert np.isfinite(res.disparity[:, band]).mean() > 0.99
+    assert np.nanmax(np.abs(res.disparity[:, band] - 4)) <= 0.25
+
+
+def test_left_padding_width():
+    cfg = StereoConfig()
+    assert left_padding_px(cfg.replace(pad_left_fraction=1.0)) == cfg.num_disparities
+    assert left_padding_px(StereoConfig.preset("quality")) == cfg.num_disparities
+    assert left_padding_px(cfg.replace(pad_left_border=False)) == 0
+    assert left_padding_px(cfg.replace(pad_left_fraction=0.0)) == 0
+    # the band a plain run leaves unmatched is min_disparity + num_disparities wide
+    assert left_padding_px(cfg.replace(min_disparity_px=16, pad_left_fraction=0.5)) == 40
+    with pytest.raises(ConfigError, match="pad_left_fraction"):
+        StereoConfig.from_dict({"pad_left_fraction": 1.5})
 
 
 def test_quality_masks_and_confidence(rng):
@@ -177,3 +203,6 @@ def test_cones_bad2_nonoccluded(dataset, preset, max_bad2, min_density):
     density = disparity_density(res.disparity, mask=nonocc & (gt > 0))
     assert density >= min_density
     assert bad2 <= max_bad2
+    # the documented unmatched far band (fast) or none (quality)
+    unpadded_px = res.config.num_disparities - left_padding_px(res.config)
+    assert np.isnan(res.disparity[:, :unpadded_px]).all()

@@ -9,7 +9,13 @@ from cropsight.depth.disparity import (
 )
 from cropsight.depth.holes import fill_disparity_holes
 from cropsight.depth.pair import StereoPair, check_rectified_rig, check_stereo_pair
-from cropsight.depth.sgbm import DisparityResult, create_sgbm, match_frame, match_stereo
+from cropsight.depth.sgbm import (
+    DisparityResult,
+    create_sgbm,
+    left_padding_px,
+    match_frame,
+    match_stereo,
+)
 from cropsight.depth.sparse import SparseMatches, match_sparse
 from cropsight.depth.uncertainty import DISPARITY_RESOLUTION_PX, depth_sigma_m
 
@@ -21,6 +27,7 @@ __all__ = [
     "match_stereo",
     "match_frame",
     "create_sgbm",
+    "left_padding_px",
     "disparity_to_depth",
     "disparity_to_points",
     "reproject_with_Q",

@@ -78,8 +78,16 @@ class StereoConfig(StageConfig):
     )
     pad_left_border: bool = Field(
         True,
-        description="pad both images by num_disparities on the left so the left band that "
-        "has no match partner in a plain SGBM run gets matched",
+        description="pad both images on the left (by pad_left_fraction of the search "
+        "range) so the left band that a plain SGBM run leaves unmatched gets matched",
+    )
+    pad_left_fraction: float = Field(
+        0.75, ge=0, le=1,
+        description="left padding as a fraction of min_disparity_px + num_disparities "
+        "(unitless). SGBM costs grow with the padded width; the leftmost (1 − fraction) · "
+        "(search range) columns stay unmatched, and the only pixels that could be matched "
+        "there have disparity below that width, i.e. lie farther than 1 / (1 − fraction) "
+        "times the nearest searched range (4× at 0.75). 1 = match the whole band",
     )
     wls_filter: bool = Field(
         False,
@@ -135,7 +143,8 @@ class StereoConfig(StageConfig):
 
     @classmethod
     def preset(cls, name: str) -> StereoConfig:
-        """A named preset: ``fast`` (one SGBM run) or ``quality`` (colour, WLS, filled)."""
+        """A named preset: ``fast`` (one SGBM run, real time; the leftmost quarter of the
+        search range stays invalid) or ``quality`` (colour, whole band, WLS, filled)."""
         if name not in STEREO_PRESETS:
             raise ConfigError(
                 f"unknown stereo preset {name!r}; choose one of {sorted(STEREO_PRESETS)}"
@@ -150,11 +159,16 @@ class StereoConfig(StageConfig):
 
 #: overrides of the defaults for each named preset
 STEREO_PRESETS: dict[str, dict[str, object]] = {
-    # one padded SGBM run with SGBM's own left-right check and speckle filter
+    # the real-time preset: one SGBM run with SGBM's own left-right check and speckle
+    # filter, padded by 3/4 of the search range (≈ 1.13× a plain run's cost instead of
+    # ≈ 1.17× on 450 px wide Cones): the leftmost quarter of the search range stays
+    # unmatched, losing only far pixels (beyond 4× the nearest searched range) there
     "fast": {},
-    # colour matching with a 3 px window, full left-right check + colour-guided WLS, holes
-    # filled: 100 % density (bad-2.0 ≈ 2.5 % on Middlebury Cones, non-occluded pixels)
+    # colour matching with a 3 px window, the whole left band padded, full right-view
+    # left-right check + colour-guided WLS, holes filled: 100 % density (bad-2.0 ≈ 2.5 %
+    # on Middlebury Cones, non-occluded pixels)
     "quality": {
+        "pad_left_fraction": 1.0,
         "block_size_px": 3,
         "use_color": True,
         "speckle_window_px": 0,

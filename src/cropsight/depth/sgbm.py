@@ -2,9 +2,10 @@
 
 001_ (Wen et al. 2023, §2.3) computes its parallax map with SGBM; this wraps it with the
 steps a plain ``cv2.StereoSGBM`` run lacks: the left band of width ``num_disparities``
-(no partner in the right image) is matched by padding both images on the left, a full
-left-right check and colour-guided WLS filtering are optional, and holes can be filled.
-Subpixel disparity is SGBM's parabolic cost interpolation (1/16 px steps).
+(which a plain run leaves unmatched) is matched by padding both images on the left (all of
+it, or with ``pad_left_fraction`` < 1 all but its far-range leftmost part, for speed), a
+full left-right check and colour-guided WLS filtering are optional, and holes can be
+filled. Subpixel disparity is SGBM's parabolic cost interpolation (1/16 px steps).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from cropsight.depth.holes import fill_disparity_holes
 from cropsight.depth.pair import check_stereo_pair
 from cropsight.errors import CalibrationError, InputError
 
-__all__ = ["DisparityResult", "match_stereo", "match_frame", "create_sgbm"]
+__all__ = ["DisparityResult", "match_stereo", "match_frame", "create_sgbm", "left_padding_px"]
 
 #: OpenCV's disparities are fixed-point with 4 fractional bits
 SGBM_DISPARITY_SCALE = 16.0
@@ -75,6 +76,16 @@ def create_sgbm(config: StereoConfig, channels: int) -> cv2.StereoSGBM:
     )
 
 
+def left_padding_px(config: StereoConfig) -> int:
+    """Columns of left padding ``config`` asks for: ``pad_left_fraction`` of the band
+    ``min_disparity_px + num_disparities`` that a plain SGBM run leaves unmatched (0 when
+    ``pad_left_border`` is off). The leftmost ``band − padding`` columns stay unmatched."""
+    if not config.pad_left_border:
+        return 0
+    band = max(0, config.min_disparity_px + config.num_disparities)
+    return int(round(config.pad_left_fraction * band))
+
+
 def _pad_left(image: np.ndarray, pad: int) -> np.ndarray:
     if pad == 0:
         return image
@@ -102,7 +113,9 @@ def match_stereo(
     ``left``, ``right``: both (H, W) grey or both (H, W, 3) RGB uint8, rectified (rows
     agree). ``config``: a :class:`StereoConfig` or a preset name (``"fast"``,
     ``"quality"``); default ``fast``. ``rig``: optional; when given it must be rectified
-    for this image size (else CalibrationError).
+    for this image size (else CalibrationError). With ``fast`` (padding 3/4 of the search
+    range) the leftmost ``num_disparities − left_padding_px(config)`` columns (16 at the
+    defaults) are NaN: only far pixels could be matched there.
 
     >>> rng = np.random.default_rng(0)
     >>> left = cv2.GaussianBlur(rng.integers(0, 255, (60, 120), dtype=np.uint8), (3, 3), 0)
@@ -118,7 +131,7 @@ def match_stereo(
         pair.grey_left, pair.grey_right
     )
     sgbm = create_sgbm(config, 3 if use_color else 1)
-    pad = max(0, config.min_disparity_px + config.num_disparities) if config.pad_left_border else 0
+    pad = left_padding_px(config)
     raw_padded = sgbm.compute(_pad_left(img_l, pad), _pad_left(img_r, pad))
     raw = raw_padded[:, pad:]  # a view: SGBM's fixed-point disparity of the original columns
     invalid_raw = int(config.min_disparity_px * SGBM_DISPARITY_SCALE) - 1
