@@ -101,6 +101,15 @@ def main() -> None:
     print(f"\n{REPEATS} interleaved runs each, medians; {cv2.getNumThreads()} OpenCV threads for "
           "all; CPU = process time (all threads), less sensitive to other load than wall; "
           "'raw+pad' = the raw SGBM on the pair padded as the preset pads it")
+    for name in ("fast", "quality"):  # ours and the peer build their SGBM the same way
+        cfg = StereoConfig.preset(name)
+        sgbm = create_sgbm(cfg, 3 if cfg.use_color else 1)
+        print(f"  {name} SGBM (both sides): {'RGB' if cfg.use_color else 'grey'} uint8, "
+              f"blockSize {sgbm.getBlockSize()}, P1 {sgbm.getP1()}, P2 {sgbm.getP2()}, "
+              f"numDisparities {sgbm.getNumDisparities()} (128 at 960x540), mode {cfg.mode}, "
+              f"uniquenessRatio {sgbm.getUniquenessRatio()}, disp12MaxDiff "
+              f"{sgbm.getDisp12MaxDiff()}, speckle {sgbm.getSpeckleWindowSize()}/"
+              f"{sgbm.getSpeckleRange()}, preFilterCap {sgbm.getPreFilterCap()}")
     header = (f"{'input':8s} {'preset':8s} {'pad':>4s} {'ours ms':>8s} {'raw ms':>7s} "
               f"{'ratio':>6s} {'ours CPU':>9s} {'raw CPU':>8s} {'ratio':>6s} "
               f"{'raw+pad CPU':>12s}")
