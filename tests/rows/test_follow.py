@@ -38,6 +38,21 @@ def test_fit_followed_row_exact(psi, e, kappa):
     assert r.curvature_per_m == pytest.approx(kappa, abs=0.01)
 
 
+def test_curvature_kept_only_when_significant():
+    # plants scattered ±4 cm across the row: a straight row is fitted as a line (a
+    # quadratic would turn the scatter into a ψ error), a 5 m-radius curve keeps its y² term
+    rng = np.random.default_rng(3)
+    for kappa, terms in ((0.0, 2), (0.2, 3)):
+        cells = _lattice_cells(4.0, 0.05, curvature=kappa, gap_every=3)
+        cells[:, 0] += rng.normal(0.0, 0.04, cells.shape[0])
+        r = fit_followed_row(cells)
+        assert r.ok and r.coeffs.size == terms
+        assert r.psi_deg == pytest.approx(4.0, abs=0.5)
+        assert r.e_m == pytest.approx(0.05, abs=0.02)
+    forced = fit_followed_row(cells, FollowConfig(min_curvature_t=0.0))
+    assert forced.coeffs.size == 3
+
+
 def test_goal_point_on_the_fitted_curve():
     # straight row 10 cm left of the reference, heading along y: goal at (−0.1, √(1 − 0.01))
     r = fit_followed_row(_lattice_cells(0.0, 0.1, gap_every=3))

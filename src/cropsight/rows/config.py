@@ -191,6 +191,14 @@ class FollowConfig(StageConfig):
         2, ge=1, le=3, description="degree of the centre lines x(y) (3 over-fits the few "
         "plants of one frame: measured ψ error 1.5° → 3° on synthetic S/O rows)",
     )
+    min_curvature_t: float = Field(
+        15.0, ge=0, description="the shared y² term is kept only when |coefficient| / its "
+        "standard error reaches this (else the rows are fitted as lines); high because "
+        "cells of one plant are not independent. Measured on bench_rows' 12 open-loop "
+        "frames: straight rows reach |t| 11 (their quadratic's ψ error up to 2.2°, a line's "
+        "≤ 0.3°), S and O rows (R 4 m) 66–100; a curve gentler than R ≈ 25 m may be "
+        "fitted as a line, ratio",
+    )
     equal_spacing: bool = Field(
         True, description="row intercepts a_k = a_0 + kΔ (equally spaced rows, Δ fitted), so "
         "every row's plants inform e; False: a free intercept per row",

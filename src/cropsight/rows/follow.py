@@ -194,8 +194,26 @@ def _joint_design(y: np.ndarray, k: np.ndarray, row_ids: np.ndarray, degree: int
     return np.concatenate(cols, axis=1)
 
 
+def _curvature_t(A: np.ndarray, x: np.ndarray, coef: np.ndarray, sw: np.ndarray,
+                 column: int) -> float:
+    """|t| statistic of ``coef[column]`` (the shared y² term) of a weighted least-squares
+    fit: coefficient / its standard error, σ² from the weighted residuals."""
+    Aw = A * sw[:, None]
+    dof = np.count_nonzero(sw) - A.shape[1]
+    if dof <= 0:
+        return math.inf
+    sigma2 = float(np.sum((sw * (x - A @ coef)) ** 2)) / dof
+    try:
+        cov = np.linalg.inv(Aw.T @ Aw) * sigma2
+    except np.linalg.LinAlgError:
+        return math.inf
+    se = math.sqrt(max(float(cov[column, column]), 0.0))
+    return abs(float(coef[column])) / se if se > 0 else math.inf
+
+
 def _joint_fit(cells: np.ndarray, k: np.ndarray, degree: int, config: FollowConfig):
-    """IRLS (Tukey) least squares of the multi-row model → (coefficients, row ids, weights)."""
+    """IRLS (Tukey) least squares of the multi-row model → (coefficients, row ids,
+    per-row curvature, lattice, |t| of the shared y² coefficient (inf below degree 2))."""
     y, x = cells[:, 1], cells[:, 0]
     row_ids = np.unique(k)
     per_row = config.curvature_per_row and row_ids.size >= 3 and degree >= 2
@@ -212,7 +230,11 @@ def _joint_fit(cells: np.ndarray, k: np.ndarray, degree: int, config: FollowConf
         coef, *_ = np.linalg.lstsq(A * sw[:, None], x * sw, rcond=None)
         r = (x - A @ coef) / config.robust_scale_m
         robust = np.where(np.abs(r) < 1.0, (1.0 - r * r) ** 2, 0.0)
-    return coef, row_ids, per_row, lattice
+    t_curv = math.inf
+    if degree >= 2 and np.count_nonzero(sw) > A.shape[1]:
+        column = (2 if lattice else row_ids.size) + 1  # intercepts, y, then y²
+        t_curv = _curvature_t(A, x, coef, sw, column)
+    return coef, row_ids, per_row, lattice, t_curv
 
 
 def _row_polynomial(coef: np.ndarray, row_ids: np.ndarray, per_row: bool, lattice: bool,
@@ -294,13 +316,19 @@ def fit_followed_row(
                                no_crop_ahead=True, y_ref_m=y_ref_m, all_cells_m=cells)
         span = float(np.ptp(sel[:, 1]))
         degree = min(config.fit_degree, 1 + int(span // config.min_span_for_curve_m))
-        coef, row_ids, per_row, lattice = _joint_fit(sel, k, degree, config)
+        coef, row_ids, per_row, lattice, t_curv = _joint_fit(sel, k, degree, config)
         polys = [_row_polynomial(coef, row_ids, per_row, lattice, degree, int(kk))
                  for kk in k_of_peak]
         predicted = np.stack([np.polyval(p, y) for p in polys], axis=1)
         if reach >= far:
             break
         reach += config.window_growth_m
+    if degree >= 2 and t_curv < config.min_curvature_t:
+        # the rows' curvature is not distinguishable from the plants' scatter: fit lines
+        # to the same cells (a quadratic turns the scatter into ψ, e errors at the robot)
+        coef, row_ids, per_row, lattice, _ = _joint_fit(sel, k, 1, config)
+        polys = [_row_polynomial(coef, row_ids, per_row, lattice, 1, int(kk))
+                 for kk in k_of_peak]
     coeffs = polys[int(np.flatnonzero(k_of_peak == 0)[0])]
     d1 = float(np.polyval(np.polyder(coeffs), 0.0)) if coeffs.size > 1 else 0.0
     d2 = float(np.polyval(np.polyder(coeffs, 2), 0.0)) if coeffs.size > 2 else 0.0
