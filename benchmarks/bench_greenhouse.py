@@ -6,8 +6,10 @@ the depth cut-off, Open3D's statistical outlier removal (k = 30, α = 1) and RAN
 ``segment_plane`` (2 cm, 1000 trials) on the whole cloud, the axis–angle levelling of all
 points, the hue ∧ depth band, 8-connected clusters and the highest point of each above the
 pot (Eq. 22). Without open3d the peer is our own stage at full resolution with the k-d tree
-SOR on the whole frame. Wall times are medians (and minima) of repeated runs; CPU time is
-reported too since the machine may be shared. Run: python benchmarks/bench_greenhouse.py
+SOR on the whole frame. Ours and the peer run in turns; wall
+times are medians (and minima) of the repeats, CPU times (time.process_time) medians: the
+figure a shared machine's load does not inflate. The real 4K depth-only tomato frame is timed
+too when ../shared/data is there. Run: python benchmarks/bench_greenhouse.py
 """
 
 from __future__ import annotations
@@ -90,20 +92,65 @@ def naive_peer(frame) -> tuple[np.ndarray, np.ndarray]:
     return np.array(tops, float).reshape(-1, 2), np.array(heights)
 
 
-def _timed(fn, reps: int) -> tuple[float, float, float]:
-    fn()  # warm-up (kernel compile, ray cache)
-    wall, cpu = [], []
-    for _ in range(reps):
-        t, c = time.perf_counter(), time.process_time()
-        fn()
-        wall.append(time.perf_counter() - t)
-        cpu.append(time.process_time() - c)
-    return float(np.median(wall)), float(np.min(wall)), float(np.median(cpu))
+def _interleaved(fns: dict, reps: dict) -> dict:
+    """Each fn warmed up once, then run in turns (one repeat of each per round, a fn stops
+    after its ``reps[name]``): {name: (median wall s, min wall s, median CPU s)}. CPU time
+    (time.process_time, all threads of this process) is the figure a shared machine's load
+    does not inflate."""
+    for fn in fns.values():
+        fn()  # warm-up (kernel compile, ray cache)
+    wall = {k: [] for k in fns}
+    cpu = {k: [] for k in fns}
+    for i in range(max(reps.values())):
+        for name, fn in fns.items():
+            if i >= reps[name]:
+                continue
+            t, c = time.perf_counter(), time.process_time()
+            fn()
+            wall[name].append(time.perf_counter() - t)
+            cpu[name].append(time.process_time() - c)
+    return {k: (float(np.median(wall[k])), float(np.min(wall[k])), float(np.median(cpu[k])))
+            for k in fns}
+
+
+def _tomato() -> None:
+    """The real 4K depth-only frame (../shared/data/wur-tomato-depth): decode and process."""
+    root = Path(__file__).resolve().parents[2] / "shared" / "data" / "wur-tomato-depth"
+    if not root.is_dir():
+        print("wur-tomato-depth not found: real 4K frame skipped")
+        return
+    from cropsight.camera import Frame
+    from cropsight.camera.calibration_io import read_device_intrinsics
+    from cropsight.units import depth_mm_u16_to_m
+
+    cam = read_device_intrinsics(root / "oak-d-s2-poe_conf.json", "color_int")
+    png = str(root / "A_1a111b40_depth.png")
+
+    def load():
+        return Frame(t_s=0.0, camera=cam, depth=depth_mm_u16_to_m(
+            cv2.imread(png, cv2.IMREAD_UNCHANGED)))
+
+    frame = load()
+    cfg = GreenhouseConfig().replace(  # as tests/greenhouse/test_rim_and_refine.py
+        max_working_width_px=640, segmentation={"max_height_m": 0.8},
+        height={"reference": "rim", "rim_detection": "around_plant", "rim_search_m": 0.03},
+        image_roi_ratio=(0.3, 0.2, 0.75, 0.78))
+    st = GreenhouseState()
+    res = process(frame, st, cfg)
+    p = res.plants[0]
+    t = _interleaved({"decode": load, "process": lambda: process(frame, st, cfg)},
+                     {"decode": 9, "process": 15})
+    print(f"wur-tomato 3840x2160 depth-only: {p.height_m * 1e3:.1f} ± "
+          f"{p.height_sigma_m * 1e3:.1f} mm above the box top ({p.reference_m * 1e3:.0f} mm "
+          "above the table); process "
+          f"{t['process'][0] * 1e3:.1f} ms wall (min {t['process'][1] * 1e3:.1f}), CPU "
+          f"{t['process'][2] * 1e3:.1f} ms; PNG decode {t['decode'][0] * 1e3:.1f} ms wall, "
+          f"CPU {t['decode'][2] * 1e3:.1f} ms")
 
 
 def main() -> None:
     rng = np.random.default_rng(0)
-    for w, h, n_scenes, reps in ((640, 480, 4, 9), (3840, 2160, 2, 3)):
+    for w, h, n_scenes in ((640, 480, 4), (3840, 2160, 2)):
         est_on, est_off, est_peer, truth = [], [], [], []
         frame = None
         for seed in range(n_scenes):
@@ -128,20 +175,25 @@ def main() -> None:
             print(f"{w}x{h} {name}: n={t.size} pots, MAE {mae(e, t) * 1e3:.2f} mm, "
                   f"RMSE {rmse(e, t) * 1e3:.2f} mm, R² {r2(e, t):.4f}")
         st = GreenhouseState()
-        ours = _timed(lambda f=frame, s=st: process(f, s), reps)
+        fns = {"ours": lambda f=frame, s=st: process(f, s)}
+        reps = {"ours": 31 if w == 640 else 9}
         if HAS_OPEN3D:
             peer_name = "naive 004_ (Open3D SOR + segment_plane, full res)"
-            peer = _timed(lambda f=frame: naive_peer(f), 1 if w > 640 else 3)
+            fns["peer"] = lambda f=frame: naive_peer(f)
         else:
             peer_name = "our stage at full resolution with k-d tree SOR on the whole frame"
             cfg = GreenhouseConfig().replace(
                 max_working_width_px=w, outliers_band_only=False, outlier_statistics_stride_px=1,
                 outliers={"method": "knn"})
-            peer = _timed(lambda f=frame, c=cfg: process(f, config=c), 1)
-        print(f"{w}x{h}: ours {ours[0] * 1e3:.1f} ms (min {ours[1] * 1e3:.1f}, CPU "
-              f"{ours[2] * 1e3:.1f}); peer [{peer_name}] {peer[0] * 1e3:.0f} ms (CPU "
-              f"{peer[2] * 1e3:.0f}); ratio {peer[0] / ours[0]:.1f}x "
-              f"(min-wall ratio {peer[1] / ours[1]:.1f}x)")
+            fns["peer"] = lambda f=frame, c=cfg: process(f, config=c)
+        reps["peer"] = 5 if w == 640 else 1
+        t = _interleaved(fns, reps)
+        ours, peer = t["ours"], t["peer"]
+        print(f"{w}x{h}: ours {ours[0] * 1e3:.1f} ms wall (min {ours[1] * 1e3:.1f}), CPU "
+              f"{ours[2] * 1e3:.1f} ms; peer [{peer_name}] {peer[0] * 1e3:.0f} ms wall (CPU "
+              f"{peer[2] * 1e3:.0f}); ratio wall {peer[0] / ours[0]:.1f}x, CPU "
+              f"{peer[2] / ours[2]:.1f}x (min-wall ratio {peer[1] / ours[1]:.1f}x)")
+    _tomato()
     print(f"load average during the run: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 
 

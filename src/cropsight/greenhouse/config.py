@@ -308,3 +308,9 @@ class GreenhouseConfig(StageConfig):
     pots: PotConfig = Field(default_factory=PotConfig, description="pots and groups")
     growth: GrowthConfig = Field(default_factory=GrowthConfig, description="growth over days")
     seed: int = Field(0, description="seed of the bench-plane MSAC sampling")
+    blas_threads: int | None = Field(
+        1,
+        ge=1,
+        description="BLAS threads while a frame is processed (its matrix products are small: "
+        "extra threads only spin); None = leave the BLAS library's own setting",
+    )

@@ -11,7 +11,9 @@ mixing across edges); rays of the working camera are cached in the state.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import functools
 import math
 
 import cv2
@@ -38,7 +40,7 @@ from cropsight.greenhouse.refine import refine_tops
 from cropsight.greenhouse.result import GreenhouseResult
 from cropsight.greenhouse.segmentation import depth_band_mask, hue_band_mask, open_mask
 
-__all__ = ["GreenhouseState", "process", "working_camera", "plane_sample"]
+__all__ = ["GreenhouseState", "process", "working_camera", "plane_sample", "blas_threads_limit"]
 
 #: percentile of valid depth taken as the bench depth when no sensor height is known
 _BENCH_DEPTH_PERCENTILE = 90.0
@@ -135,6 +137,26 @@ def _object_supports(
     return levels.astype(np.float32)[objects], int(np.count_nonzero(big & ~np.isfinite(levels)))
 
 
+@functools.cache
+def _blas_controller():
+    """threadpoolctl's controller of the loaded BLAS libraries (built once: it scans them)."""
+    from threadpoolctl import ThreadpoolController  # scikit-learn's dependency
+
+    return ThreadpoolController()
+
+
+def blas_threads_limit(threads: int | None) -> contextlib.AbstractContextManager:
+    """Context that runs BLAS on at most ``threads`` threads (None: unchanged).
+
+    The stage's matrix products are small ((N, 3) points by a few planes); a threaded BLAS
+    spends more on waking and spinning its threads than on the product (on a loaded
+    2-core machine, MSAC scoring 8000 points × 64 planes: 8 ms CPU threaded vs 0.16 ms).
+    """
+    if threads is None:
+        return contextlib.nullcontext()
+    return _blas_controller().limit(limits=threads, user_api="blas")
+
+
 def _fail(frame: Frame, reason: str, notes: tuple[str, ...], **kw) -> GreenhouseResult:
     return GreenhouseResult(t_s=frame.t_s, ok=False, reason=reason, notes=notes, **kw)
 
@@ -145,10 +167,16 @@ def process(
     """Plant heights per pot/group in one RGB-D (or depth-only) frame.
 
     Raises InputError for bad input (no depth, stereo frame, wrong sizes/units); scene-level
-    failure (no valid depth, no bench, no plant) is ``ok=False`` with the reason.
+    failure (no valid depth, no bench, no plant) is ``ok=False`` with the reason. BLAS runs
+    on ``config.blas_threads`` threads meanwhile (:func:`blas_threads_limit`).
     """
     config = config or GreenhouseConfig()
     state = state if state is not None else GreenhouseState()
+    with blas_threads_limit(config.blas_threads):
+        return _process(frame, state, config)
+
+
+def _process(frame: Frame, state: GreenhouseState, config: GreenhouseConfig) -> GreenhouseResult:
     if not isinstance(frame, Frame):
         raise InputError(f"process needs a Frame, got {type(frame).__name__}")
     if frame.depth is None or not isinstance(frame.camera, Intrinsics):
@@ -282,7 +310,8 @@ def process(
             height[~keep] = np.nan
     plant = open_mask(plant, seg.opening_px)
     R, t = T[:3, :3].astype(np.float32), T[:3, 3].astype(np.float32)
-    xy = (cloud.xyz.reshape(-1, 3) @ R[:2].T + t[:2]).reshape(*cloud.shape, 2)
+    xy = (cloud.xyz.reshape(-1, 3) @ np.ascontiguousarray(R[:2].T) + t[:2]).reshape(
+        *cloud.shape, 2)  # a contiguous (3, 2): the transposed view takes numpy's slow path
     mode = "colour" if use_colour else "depth_only"
     common = dict(
         reference=hc.reference,
