@@ -96,3 +96,24 @@ def test_bad_frames_raise(model, sample):
         process(Frame(0.0, f.camera, left=grey, right=grey), HarvestState(model=model))
     with pytest.raises(InputError, match="Frame"):
         process(f.left, HarvestState(model=model))
+
+
+def test_cold_start_on_a_mostly_inclined_view(model):
+    """First frame, H estimated on-line: seed 42's ROI is ~87 % inclined (three large
+    inclined patches), yet the few upright cells in view must set H and the shares."""
+    scene = HarvestSceneConfig(width_px=480, height_px=270, lodged_patches=0,
+                               inclined_patches=3, patch_radius_m=(1.8, 2.5),
+                               route_angle_deg=2.0, route_offset_m=0.6)
+    s = render_harvest(scene, seed=42)
+    cfg = HarvestConfig()
+    res = process(s.render.to_frame(0.0), HarvestState(cfg, model), cfg,
+                  disparity=_disparity(s))
+    assert res.ok and res.lodging["ok"], res.reason
+    grid = res.grid
+    _, gt_s = truth_on_grid(s, grid.origin_xy_m, grid.cell_m, grid.shape)
+    truth = truth_shares(gt_s, grid.valid & (gt_s > 0))
+    assert truth["inclined_ratio"] > 0.8
+    for k in ("upright_ratio", "inclined_ratio", "lodged_ratio"):
+        assert abs(res.lodging[k] - truth[k]) < SHARE_TOL, k
+    assert abs(res.lodging["upright_height_m"] - s.truth.canopy_height_drawn_m) < 0.1
+    assert res.height["ground_slope_y_ratio"] == pytest.approx(res.grid.ground_slope_xy_ratio[1])

@@ -13,7 +13,15 @@ from cropsight.harvest.config import (
 )
 from cropsight.harvest.default_model import default_model, train_default_model
 from cropsight.harvest.field_map import FieldMap, enu_to_wgs84
-from cropsight.harvest.height import CropHeightGrid, RouteStrip, crop_height_grid, ground_transform
+from cropsight.harvest.height import (
+    CropHeightGrid,
+    RouteStrip,
+    TerrainSlope,
+    crop_height_grid,
+    ground_transform,
+    terrain_slope,
+    track_terrain_slope,
+)
 from cropsight.harvest.lodging import (
     LodgedRegion,
     LodgingResult,
@@ -70,6 +78,9 @@ __all__ = [
     "RouteStrip",
     "crop_height_grid",
     "ground_transform",
+    "TerrainSlope",
+    "terrain_slope",
+    "track_terrain_slope",
     "LodgingState",
     "LodgedRegion",
     "LodgingResult",

@@ -296,6 +296,56 @@ class HeightConfig(StageConfig):
         "cell at 3.5 m is ~10 px wide at 960×540, so 2 keeps ≥ 20 points per cell); the "
         "surface_filter chain always uses every pixel",
     )
+    terrain_slope: bool = Field(
+        True,
+        description="measure heights above a terrain plane through the ground origin whose "
+        "slope is fitted to the harvested side (stubble/soil) and tracked over the run, "
+        "instead of above the level (gravity) plane: the ROI lies 2-3.5 m ahead, where a 1 % "
+        "slope alone lifts the ground by 2-3.5 cm",
+    )
+    terrain_across_m: tuple[float, float] = Field(
+        (0.3, 3.0),
+        description="terrain fit: harvested-side band, distance from the cut edge (m)",
+    )
+    terrain_y_m: tuple[float, float] = Field(
+        (1.5, 5.0),
+        description="terrain fit: ground y band ahead of the origin (m; stereo range σ grows "
+        "as Z², so far stubble is left out)",
+    )
+    terrain_height_band_m: tuple[float, float] = Field(
+        (-0.3, 0.6), description="terrain fit: points with level heights in this band (m)"
+    )
+    terrain_stride_px: int = Field(
+        4, ge=1, description="terrain fit: every n-th pixel row/column of its window"
+    )
+    terrain_min_points_count: int = Field(
+        500, ge=3, description="terrain fit: fewest harvested-side points for a slope"
+    )
+    terrain_max_slope_ratio: float = Field(
+        0.15, gt=0, description="terrain fit: steeper fits (rise/run) are rejected as wrong"
+    )
+    terrain_irls_iterations_count: int = Field(
+        5, ge=1, description="terrain fit: reweighted least-squares passes (Tukey biweight)"
+    )
+    terrain_tukey_scale: float = Field(
+        5.0, gt=0,
+        description="terrain fit: Tukey biweight cut-off in robust σ (1.4826·MAD) of the "
+        "residuals; crop tops misclassified as stubble and mismatches get weight 0",
+    )
+    terrain_gain_ratio: float = Field(
+        0.1, gt=0, le=1,
+        description="least weight of a new frame's slope in the run's estimate (a running "
+        "mean until its weight falls to this, then an exponential average). One frame's fit "
+        "follows the local undulation under the stubble (std 0.9-1.5 % on the synthetic "
+        "fields, 3 cm bumps over 1.5-3 m, even from exact depth); the run's average follows "
+        "the field's slope",
+    )
+    terrain_prior_frames_count: int = Field(
+        4, ge=0,
+        description="the run's slope starts level (gravity) with the weight of this many "
+        "frames, so one frame's undulation does not tilt the first heights (0 = the first "
+        "frame's fit as is)",
+    )
 
 
 class LodgingConfig(StageConfig):
@@ -312,9 +362,11 @@ class LodgingConfig(StageConfig):
         45.0, gt=0, lt=90, description="lodged if z < H·cos(this) (deg; 001_ Table 2: 45°)"
     )
     estimate_percentile_pct: float = Field(
-        90.0, ge=50, le=100,
+        98.0, ge=50, le=100,
         description="on-line H: the first guess is this percentile of a frame's cell surface "
-        "heights (%)",
+        "heights (%); high, so that a view with only a few % upright cells still starts on "
+        "them (share errors from a cold start on 50 bench_harvest frames, upright/inclined/"
+        "lodged: 1.7/1.8/0.4 points at 90, 1.0/1.1/0.4 at 98)",
     )
     estimate_iterations_count: int = Field(
         3, ge=1,
@@ -326,6 +378,19 @@ class LodgingConfig(StageConfig):
     )
     estimate_min_cells_count: int = Field(
         20, ge=1, description="on-line H: fewest cells a frame needs to update the estimate"
+    )
+    estimate_across_m: tuple[float, float] | None = Field(
+        (0.1, 4.0),
+        description="on-line H: read the crop's surface on this band from the cut edge into "
+        "the crop (m), wider than the header's strip, so that a strip that is all inclined "
+        "or all lodged still shows upright crop to learn H from (None = the header's ROI "
+        "cells only)",
+    )
+    estimate_y_m: tuple[float, float] = Field(
+        (2.0, 5.0), description="on-line H: ground y band of that wider view (m ahead)"
+    )
+    estimate_stride_px: int = Field(
+        3, ge=1, description="on-line H: every n-th pixel row/column of that wider view"
     )
     min_polygon_area_m2: float = Field(
         0.04, ge=0, description="lodged / inclined regions smaller than this are not reported (m²)"

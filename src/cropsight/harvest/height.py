@@ -45,7 +45,10 @@ from cropsight.vision.lines import ransac_line
 
 __all__ = [
     "CropHeightGrid",
+    "TerrainSlope",
     "ground_transform",
+    "terrain_slope",
+    "track_terrain_slope",
     "RouteStrip",
     "roi_pixel_window",
     "strip_pixel_window",
@@ -129,6 +132,7 @@ class CropHeightGrid:
     covered_ratio: float
     points_count: int
     up_source: str
+    ground_slope_xy_ratio: tuple[float, float] = (0.0, 0.0)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -158,6 +162,8 @@ class CropHeightGrid:
             "points_count": self.points_count, "cell_m": self.cell_m,
             "origin_x_m": self.origin_xy_m[0], "origin_y_m": self.origin_xy_m[1],
             "up_source": self.up_source,
+            "ground_slope_x_ratio": self.ground_slope_xy_ratio[0],
+            "ground_slope_y_ratio": self.ground_slope_xy_ratio[1],
         }
 
 
@@ -243,13 +249,17 @@ def crop_height_grid(
     *,
     fx_baseline_m: float | None = None,
     up_source: str = "imu",
+    ground_slope_xy_ratio: tuple[float, float] = (0.0, 0.0),
 ) -> CropHeightGrid:
     """Height grid of the header ROI from a z-depth map.
 
     ``depth`` (H, W) float32 m, NaN = none; ``intrinsics`` its (undistorted) camera;
     ``unharvested`` (H, W) bool of pixels classified as crop (None = all); ``fx_baseline_m``
     fx·b of the stereo rig (px·m) for σ_Z = Z²·Δd/(fx·b), or None for an RGB-D camera
-    (σ_Z = ``config.rgbd_depth_sigma_ratio``·Z).
+    (σ_Z = ``config.rgbd_depth_sigma_ratio``·Z). ``ground_slope_xy_ratio`` (rise/run along
+    x, y) is the terrain plane through the ground origin (:func:`terrain_slope`): heights
+    are measured vertically above it (for slopes of a few % the vertical and the plane
+    normal differ by < 0.1 % of the height).
     """
     if not isinstance(depth, np.ndarray) or depth.ndim != 2 or depth.dtype != np.float32:
         raise InputError("depth must be an (H, W) float32 array of metres (NaN = none)")
@@ -263,7 +273,17 @@ def crop_height_grid(
     if not in_roi.any():
         return _failed("the ROI has no cells (header width or look-ahead too small)", origin, s,
                        in_roi, up_source)
-    window = roi_pixel_window(intrinsics, T, strip, config)
+    gx, gy = (float(v) for v in ground_slope_xy_ratio)
+    if not (math.isfinite(gx) and math.isfinite(gy)):
+        raise InputError(f"ground slope must be finite rise/run ratios, got {(gx, gy)}")
+    # the terrain plane's level height over the ROI box widens the window's height band
+    corners_x = [x for y in config.look_ahead_m
+                 for x in strip.x_range_m(y, 0.0, config.header_width_m)]
+    lift = [gx * x + gy * y for x in corners_x for y in config.look_ahead_m]
+    band = (config.height_band_m[0] + min(0.0, min(lift)),
+            config.height_band_m[1] + max(0.0, max(lift)))
+    window = strip_pixel_window(intrinsics, T, strip, (0.0, config.header_width_m),
+                                config.look_ahead_m, band)
     if window is None:
         return _failed("the ROI is outside the camera's view", origin, s, in_roi, up_source)
     u0, v0, u1, v1 = window
@@ -280,6 +300,8 @@ def crop_height_grid(
     # ground-frame directions of the kept rays (float32: mm-level rounding at 4 m)
     dirs = intrinsics.ray_grid()[v0:v1:k, u0:u1:k][keep] @ T[:3, :3].T.astype(np.float32)
     p = dirs * z[:, None] + T[:3, 3].astype(np.float32)
+    if gx or gy:
+        p[:, 2] -= np.float32(gx) * p[:, 0] + np.float32(gy) * p[:, 1]
     across = strip.across_m(p[:, 0], p[:, 1])
     lo_z, hi_z = config.height_band_m
     inside = (across >= config.edge_margin_m) & (across <= config.header_width_m) & \
@@ -328,7 +350,8 @@ def crop_height_grid(
                       f"(need {100 * config.min_covered_ratio:.0f} %)", origin, s, in_roi,
                       up_source, n_pts)
         return dataclasses.replace(res, count=count, mean_m=mean, surface_m=surface,
-                                   uncertainty_m=uncertainty, covered_ratio=covered)
+                                   uncertainty_m=uncertainty, covered_ratio=covered,
+                                   ground_slope_xy_ratio=(gx, gy))
     heights = mean[valid]
     crop_h = float(heights.mean())
     # σ of the summary: cell spread over the cells plus the stereo term
@@ -336,7 +359,8 @@ def crop_height_grid(
                             / heights.size))
     confidence = covered / (1.0 + (sigma / config.confidence_height_m) ** 2)
     return CropHeightGrid(True, "", origin, s, in_roi, count, mean, surface, uncertainty,
-                          crop_h, sigma, float(confidence), covered, n_pts, up_source)
+                          crop_h, sigma, float(confidence), covered, n_pts, up_source,
+                          (gx, gy))
 
 
 def _filtered_depth(
@@ -356,6 +380,133 @@ def _filtered_depth(
     cloud = mls_smooth(cloud, intrinsics, MlsConfig(fill_holes=False))
     cloud = statistical_outlier_removal(cloud, sor)
     return cloud.xyz[..., 2], cloud.valid
+
+
+#: robust σ of residuals from their median absolute deviation (Gaussian consistency)
+MAD_TO_SIGMA = 1.4826
+#: floor of the robust σ (m), so that a perfect plane does not give zero weights
+MIN_ROBUST_SIGMA_M = 1e-3
+
+
+@dataclasses.dataclass(frozen=True)
+class TerrainSlope:
+    """Terrain plane z = a + slope_x·x + slope_y·y fitted to the harvested side (ground frame).
+
+    ``slope_*_ratio`` rise/run; ``offset_m`` a = the stubble/soil top at the origin (stubble
+    height included, so it is not the ground); ``points_count`` points with non-zero weight;
+    ``rms_m`` their weighted RMS residual.
+    """
+
+    ok: bool
+    reason: str
+    slope_x_ratio: float = math.nan
+    slope_y_ratio: float = math.nan
+    offset_m: float = math.nan
+    points_count: int = 0
+    rms_m: float = math.nan
+
+    @property
+    def slope_xy_ratio(self) -> tuple[float, float]:
+        """(slope along x, slope along y) rise/run."""
+        return self.slope_x_ratio, self.slope_y_ratio
+
+
+def _tukey_plane(p: np.ndarray, iterations: int, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """Plane coefficients (a, gx, gy) of z = a + gx·x + gy·y and the final weights (N,)."""
+    centre = p[:, :2].mean(axis=0)
+    A = np.column_stack([np.ones(p.shape[0]), p[:, 0] - centre[0], p[:, 1] - centre[1]])
+    w = np.ones(p.shape[0])
+    coef = np.zeros(3)
+    for _ in range(iterations):
+        sw = np.sqrt(w)
+        coef = np.linalg.lstsq(A * sw[:, None], p[:, 2] * sw, rcond=None)[0]
+        r = p[:, 2] - A @ coef
+        sigma = max(MAD_TO_SIGMA * float(np.median(np.abs(r - np.median(r)))),
+                    MIN_ROBUST_SIGMA_M)
+        u = r / (scale * sigma)
+        w = np.where(np.abs(u) < 1.0, (1.0 - u * u) ** 2, 0.0)
+    a = coef[0] - coef[1] * centre[0] - coef[2] * centre[1]
+    return np.array([a, coef[1], coef[2]]), w
+
+
+def terrain_slope(
+    depth: np.ndarray,
+    intrinsics: Intrinsics,
+    T_ground_camera: np.ndarray,
+    strip: RouteStrip,
+    harvested: np.ndarray | None,
+    config: HeightConfig = HeightConfig(),
+) -> TerrainSlope:
+    """Slope of the terrain from the harvested side of the cut edge (stubble and soil).
+
+    ``depth`` (H, W) float32 m (NaN = none), ``harvested`` (H, W) bool of pixels classified
+    harvested (None = all). Points ``terrain_across_m`` from the edge on the harvested side,
+    ``terrain_y_m`` ahead and within ``terrain_height_band_m`` get a plane by least squares
+    reweighted with Tukey's biweight (misclassified crop and mismatches drop out). The
+    stubble top runs parallel to the ground, so its slope is the terrain's; its offset
+    holds the unknown stubble height, so heights keep the mount's ground origin
+    (``T_ground_camera``) and take only the slope. ok=False (with the reason) when too few
+    points or an implausibly steep fit.
+    """
+    if not isinstance(depth, np.ndarray) or depth.ndim != 2 or depth.dtype != np.float32:
+        raise InputError("depth must be an (H, W) float32 array of metres (NaN = none)")
+    if depth.shape != intrinsics.shape:
+        raise InputError(f"depth is {depth.shape[::-1]} but the camera is {intrinsics.size}")
+    if harvested is not None and harvested.shape != depth.shape:
+        raise InputError(f"harvested mask {harvested.shape} differs from depth {depth.shape}")
+    T = check_transform(T_ground_camera, "T_ground_camera")
+    lo, hi = config.terrain_across_m
+    window = strip_pixel_window(intrinsics, T, strip, (-hi, -lo), config.terrain_y_m,
+                                config.terrain_height_band_m)
+    if window is None:
+        return TerrainSlope(False, "the harvested side is outside the camera's view")
+    u0, v0, u1, v1 = window
+    k = config.terrain_stride_px
+    z = depth[v0:v1:k, u0:u1:k]
+    keep = np.isfinite(z) & (z > 0)
+    if harvested is not None:
+        keep &= harvested[v0:v1:k, u0:u1:k]
+    rays = intrinsics.ray_grid()[v0:v1:k, u0:u1:k][keep]
+    p = (rays @ T[:3, :3].T.astype(np.float32)) * z[keep, None] + T[:3, 3].astype(np.float32)
+    across = -strip.across_m(p[:, 0], p[:, 1])
+    sel = (across >= lo) & (across <= hi) & (p[:, 1] >= config.terrain_y_m[0]) & \
+        (p[:, 1] <= config.terrain_y_m[1]) & (p[:, 2] >= config.terrain_height_band_m[0]) & \
+        (p[:, 2] <= config.terrain_height_band_m[1])
+    p = p[sel].astype(np.float64)
+    if p.shape[0] < config.terrain_min_points_count:
+        return TerrainSlope(False, f"only {p.shape[0]} harvested-side points for the terrain "
+                                   f"slope (need {config.terrain_min_points_count})",
+                            points_count=int(p.shape[0]))
+    coef, w = _tukey_plane(p, config.terrain_irls_iterations_count, config.terrain_tukey_scale)
+    used = w > 0
+    r = p[:, 2] - (coef[0] + coef[1] * p[:, 0] + coef[2] * p[:, 1])
+    rms = float(np.sqrt(np.sum(w * r * r) / max(np.sum(w), MIN_ROBUST_SIGMA_M)))
+    n_used = int(used.sum())
+    if n_used < config.terrain_min_points_count:
+        return TerrainSlope(False, f"only {n_used} harvested-side points fit one terrain plane",
+                            points_count=n_used)
+    if math.hypot(coef[1], coef[2]) > config.terrain_max_slope_ratio:
+        return TerrainSlope(False, f"terrain fit slope {math.hypot(coef[1], coef[2]):.2f} "
+                                   f"exceeds {config.terrain_max_slope_ratio:.2f}",
+                            float(coef[1]), float(coef[2]), float(coef[0]), n_used, rms)
+    return TerrainSlope(True, "", float(coef[1]), float(coef[2]), float(coef[0]), n_used, rms)
+
+
+def track_terrain_slope(
+    previous: tuple[float, float, int] | None, fit: TerrainSlope, config: HeightConfig
+) -> tuple[float, float, int] | None:
+    """The run's terrain slope after one frame's ``fit``: (x, y) rise/run and the count of
+    frames behind it; None = no frame yet.
+
+    The estimate starts level with the weight of ``terrain_prior_frames_count`` frames and
+    is a running mean of the fits until a new frame's weight falls to
+    ``terrain_gain_ratio``, an exponential average after that. A failed fit changes nothing.
+    """
+    if not fit.ok:
+        return previous
+    gx, gy, n = previous if previous is not None else (0.0, 0.0, 0)
+    step = max(1.0 / (n + 1 + config.terrain_prior_frames_count), config.terrain_gain_ratio)
+    return gx + step * (fit.slope_x_ratio - gx), gy + step * (fit.slope_y_ratio - gy), n + 1
 
 
 def refine_route_with_height(

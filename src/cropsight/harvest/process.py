@@ -31,6 +31,8 @@ from cropsight.harvest.height import (
     crop_height_grid,
     ground_transform,
     refine_route_with_height,
+    terrain_slope,
+    track_terrain_slope,
 )
 from cropsight.harvest.lodging import LodgingState, assess_lodging, update_upright_height
 from cropsight.harvest.model import HarvestModel
@@ -59,7 +61,8 @@ STATE_OVERLAY_RGB = {LodgingState.UPRIGHT: (0, 200, 255), LodgingState.INCLINED:
 
 
 class HarvestState:
-    """Per-run state: classifier, route tracker, on-line upright height, field map."""
+    """Per-run state: classifier, route tracker, on-line upright height, terrain slope,
+    field map."""
 
     def __init__(self, config: HarvestConfig = HarvestConfig(),
                  model: HarvestModel | None = None) -> None:
@@ -71,6 +74,9 @@ class HarvestState:
         self.tracker = RouteTracker(config.tracker, config.tracker.jump_offset_m)
         self.field_map = FieldMap(config.field_map)
         self.upright_height_m: float | None = config.lodging.upright_height_m
+        #: the run's terrain slope (x, y) rise/run from the harvested side and the frames
+        #: behind it (:func:`~cropsight.harvest.height.track_terrain_slope`); None = none yet
+        self.ground_slope_xy_ratio: tuple[float, float, int] | None = None
         self.crop_side: str = ""
         self.last_pose: np.ndarray | None = None
         self.last_t_s: float = math.nan
@@ -123,6 +129,25 @@ def _match(frame: Frame, config: HarvestConfig) -> tuple[np.ndarray, float]:
     full = cv2.resize(low, (W, H), interpolation=cv2.INTER_LINEAR)  # NaN spreads: holes grow
     full *= np.float32(W / small[0])
     return full, small[0] / W
+
+
+def _upright_estimate_surfaces(grid: CropHeightGrid, depth, intr, T, strip: RouteStrip, crop,
+                               config: HarvestConfig, slope) -> list[np.ndarray]:
+    """Cell surfaces (NaN = none) to estimate H from, in order: the wider crop view of
+    ``config.lodging.estimate_across_m`` (when set and it has heights), then the ROI's
+    (taken when the wider view gives no estimate, e.g. its top percentile is an outlier)."""
+    lod = config.lodging
+    roi = np.where(grid.valid, grid.surface_m, np.nan)
+    if lod.estimate_across_m is None:
+        return [roi]
+    wide_cfg = config.height.replace(
+        edge_margin_m=lod.estimate_across_m[0], header_width_m=lod.estimate_across_m[1],
+        look_ahead_m=lod.estimate_y_m, stride_px=lod.estimate_stride_px, surface_filter=False,
+        min_covered_ratio=0.0)
+    wide = crop_height_grid(depth, intr, T, strip, crop, wide_cfg, ground_slope_xy_ratio=slope)
+    if not wide.ok:
+        return [roi]
+    return [np.where(wide.valid, wide.surface_m, np.nan), roi]
 
 
 def _plausible_or(refined: GroundRoute, route: GroundRoute, config: HarvestConfig):
@@ -235,16 +260,26 @@ def process(
             depth, fxb, timings["depth_s"] = _depth_of(frame, disparity, config, intr)
         t0 = time.perf_counter()
         crop = seg.class_map((W_img, H_img)) != 0
+        slope = (0.0, 0.0)
+        if config.height.terrain_slope:
+            fit = terrain_slope(depth, intr, T, strip, ~crop, config.height)
+            state.ground_slope_xy_ratio = track_terrain_slope(state.ground_slope_xy_ratio, fit,
+                                                              config.height)
+            if state.ground_slope_xy_ratio is not None:
+                slope = state.ground_slope_xy_ratio[:2]
         grid = crop_height_grid(depth, intr, T, strip, crop, config.height, fx_baseline_m=fxb,
-                                up_source=up_source)
+                                up_source=up_source, ground_slope_xy_ratio=slope)
         timings["height_s"] = time.perf_counter() - t0
         height_reason = grid.reason
 
         t0 = time.perf_counter()
         if config.lodging.upright_height_m is None and grid.ok:
-            state.upright_height_m = update_upright_height(
-                np.where(grid.valid, grid.surface_m, np.nan), state.upright_height_m,
-                config.lodging)
+            for surface in _upright_estimate_surfaces(grid, depth, intr, T, strip, crop, config,
+                                                      slope):
+                state.upright_height_m = update_upright_height(
+                    surface, state.upright_height_m, config.lodging)
+                if state.upright_height_m is not None:
+                    break
         lodging = assess_lodging(grid.surface_m, grid.valid, grid.origin_xy_m, grid.cell_m,
                                  config.lodging, state.upright_height_m)
         timings["lodging_s"] = time.perf_counter() - t0
