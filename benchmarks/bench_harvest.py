@@ -4,8 +4,10 @@ Frames: seeds 20000+ (distinct from the tests' 31/32 and the default model's 910
 random light, crop colour, lodging, cut edge and attitude jitter (pitch 18 ± 3°, roll
 ± 2.5°). Depth: SGBM ("fast" preset) on the rendered pair, not GT. Prints superpixel F1
 (unharvested positive, majority labels), route angle / offset error, mean |height error|
-per 10 cm ROI cell vs the GT mean canopy top, lodging share error per state, the same with
-the IMU correction off, and timings (disparity given / SGBM included; the first frame is a
+per 10 cm ROI cell vs the GT mean canopy top (from a cold start on every frame, carried over
+the run — the terrain slope is tracked over the run —, and against the level plane without
+the terrain slope), lodging share error per state, the same with the IMU correction off,
+and timings (disparity given / SGBM included; the first frame is a
 warm-up and is left out of the medians).
 
 Lodging shares are scored for four sources of the upright height H: on-line from a cold
@@ -98,6 +100,7 @@ def main() -> None:
           f"{model.metadata.get('estimators_fitted_count')} trees fitted")
     cfg = HarvestConfig()
     cfg_noimu = cfg.replace(mount=cfg.mount.replace(use_imu=False))
+    cfg_level = cfg.replace(height=cfg.height.replace(terrain_slope=False))
     cfg_nominal = cfg.replace(lodging=cfg.lodging.replace(upright_height_m=NOMINAL_H_M))
     run_state = HarvestState(cfg, model)
 
@@ -107,7 +110,7 @@ def main() -> None:
          for s in range(PEER_TRAIN_SEED, PEER_TRAIN_SEED + PEER_TRAIN_SCENES)], cfg.segmentation)
     peer_clf = make_boosted_trees(15, 15, 0).fit(xs, ys)
 
-    acc = {"on": [], "off": []}
+    acc = {"on": [], "off": [], "warm": [], "level": []}
     shares = {m: [] for m in H_MODES}
     ours_counts, peer_counts = np.zeros(3, int), np.zeros(3, int)
     t_given, t_sgbm, t_seg, t_peer, t_ours_same = [], [], [], [], []
@@ -138,6 +141,9 @@ def main() -> None:
                                  disparity=disp), sample, cfg_nominal),
                 evaluate(process(frame, HarvestState(known, model), known, disparity=disp),
                          sample, known))
+        acc["warm"].append(runs[1])
+        acc["level"].append(evaluate(process(frame, HarvestState(cfg_level, model), cfg_level,
+                                             disparity=disp), sample, cfg_level))
         for mode, r in zip(H_MODES, runs, strict=True):
             if "shares" in r:
                 shares[mode].append(r["shares"])
@@ -164,7 +170,10 @@ def main() -> None:
     print(f"superpixel F1 (unharvested +): ours {f1_of(ours_counts):.3f} "
           f"(000_: 0.896; target 0.93); naive peer {f1_of(peer_counts):.3f} "
           f"on {len(t_peer)} frames")
-    for key, label in (("on", "IMU correction on"), ("off", "IMU correction off")):
+    for key, label in (("on", "IMU correction on, cold start"),
+                       ("warm", "IMU correction on, state carried over the run"),
+                       ("level", "IMU correction on, cold, level reference (no terrain slope)"),
+                       ("off", "IMU correction off, cold start")):
         rows = acc[key]
         ang = [r["angle"] for r in rows if "angle" in r]
         off = [r["offset"] for r in rows if "offset" in r]
