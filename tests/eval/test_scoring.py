@@ -154,6 +154,7 @@ def test_harvest_errors_failed_and_bad_input():
     truth = _harvest_truth()
     e = harvest_errors({"route": {"ok": False}, "height": {"ok": False}}, truth, _camera_at())
     assert math.isnan(e["route_angle_error_deg"]) and math.isnan(e["crop_height_error_m"])
+    assert math.isnan(e["cell_height_error_m"]) and e["cells_scored_count"] == 0  # no grid
     with pytest.raises(InputError, match="true camera pose"):
         harvest_errors({}, truth)
     with pytest.raises(InputError, match="T_scene_camera"):

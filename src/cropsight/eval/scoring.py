@@ -243,8 +243,8 @@ def harvest_errors(record: dict[str, Any], truth: dict[str, Any],
     ``route_offset_error_m``, ``crop_height_error_m`` = |``height.crop_height_m`` − the GT
     mean canopy top of the truth's crop cells in the header ROI at this pose| (ROI: ground
     y in ``height.look_ahead_m``, x from ``edge_margin_m`` to ``header_width_m`` off the
-    true cut edge) and ``true_crop_height_m``; with the app's ``grid`` (and ``states``) also
-    :func:`harvest_grid_errors`'s per-cell errors.
+    true cut edge) and ``true_crop_height_m``; and :func:`harvest_grid_errors`'s per-cell
+    errors of the app's ``grid`` (and ``states``), NaN when there is none.
     """
     if config is None:
         from cropsight.harvest.config import HarvestConfig
@@ -288,8 +288,7 @@ def harvest_errors(record: dict[str, Any], truth: dict[str, Any],
         if cells.any():
             out["true_crop_height_m"] = float(h[cells].mean())
             out["crop_height_error_m"] = abs(est - out["true_crop_height_m"])
-    if grid is not None:
-        out.update(harvest_grid_errors(grid, states, truth, T_sg))
+    out.update(harvest_grid_errors(grid, states, truth, T_sg))  # NaN without a grid
     return out
 
 
