@@ -588,11 +588,13 @@ def run_command(
         from cropsight.pipeline.rerun_log import RerunLogger
 
         rerun_logger = RerunLogger(rerun_file, app_name)
-    summary = run(loaded, inputs[0], out, cfg, run_config=run_cfg, resume=resume,
-                  live=sys.stdout if live else None, rerun=rerun_logger,
-                  source_options=options, max_frames=max_frames)
-    if rerun_logger is not None:
-        rerun_logger.close()
+    try:
+        summary = run(loaded, inputs[0], out, cfg, run_config=run_cfg, resume=resume,
+                      live=sys.stdout if live else None, rerun=rerun_logger,
+                      source_options=options, max_frames=max_frames)
+    finally:  # an interrupted run still leaves a readable .rrd (the footer is written here)
+        if rerun_logger is not None:
+            rerun_logger.close()
     err_console.print(
         f"{summary.frames_count} frames: {summary.ok_count} ok, {summary.failed_count} failed, "
         f"{summary.skipped_count} skipped; {summary.fps:.2f} frames/s → {out}", highlight=False)
