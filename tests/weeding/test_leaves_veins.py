@@ -10,7 +10,7 @@ from cropsight.errors import InputError
 from cropsight.weeding.config import LeafConfig
 from cropsight.weeding.leaves import leaf_gradient, segment_leaves
 from cropsight.weeding.stems import segment_weights
-from cropsight.weeding.veins import primary_veins, ridge_strength, vein_branches
+from cropsight.weeding.veins import leaf_axes, primary_veins, ridge_strength, vein_branches
 
 
 def test_two_leaves_split_by_a_height_step():
@@ -126,3 +126,32 @@ def test_primary_veins_degenerate_and_bad():
     assert primary_veins(v, np.zeros(0), leaves).leaf.size == 0
     with pytest.raises(InputError, match="weights"):
         primary_veins(v, np.ones(3), leaves)
+
+
+def test_leaf_axes_are_the_long_axis_and_select_the_midrib():
+    # an ellipse leaf 60 x 20 px at 30°: its principal axis is at 30°
+    leaves = np.zeros((100, 100), np.int32)
+    cv2.ellipse(leaves, (50, 50), (30, 10), 30, 0, 360, 1, -1)
+    ax = leaf_axes(leaves, 1)
+    assert np.isnan(ax[0]).all()
+    ang = np.degrees(np.arctan2(ax[1, 1], ax[1, 0])) % 180
+    assert abs(ang - 30) < 1.0
+    # in given coordinates (here the image mirrored in u) the axis follows them
+    vv, uu = np.mgrid[0:100, 0:100].astype(float)
+    mirrored = leaf_axes(leaves, 1, np.stack([-uu, vv], axis=2))
+    assert abs(np.degrees(np.arctan2(mirrored[1, 1], -mirrored[1, 0])) % 180 - 30) < 1.0
+    # the herringbone's midrib runs along x: an axis along x keeps it, one along y drops it
+    gray, herring = _herringbone()
+    veins = vein_branches(gray, herring)
+    w = segment_weights(veins.lengths_px, veins.joint_counts)
+    along = primary_veins(veins, w, herring, axes=np.array([[np.nan] * 2, [1.0, 0.0]]),
+                          max_axis_angle_rad=np.radians(20))
+    assert along.leaf.tolist() == [1] and abs(along.directions[0, 1]) < 0.03
+    across = primary_veins(veins, w, herring, axes=np.array([[np.nan] * 2, [0.0, 1.0]]),
+                           max_axis_angle_rad=np.radians(20))
+    assert all(abs(d[1]) > np.cos(np.radians(20)) for d in across.directions)
+    # degenerate: no leaves, a leaf of two pixels
+    assert leaf_axes(np.zeros((5, 5), np.int32), 0).shape == (1, 2)
+    tiny = np.zeros((5, 5), np.int32)
+    tiny[2, 2:4] = 1
+    assert np.isnan(leaf_axes(tiny, 1)[1]).all()

@@ -96,3 +96,20 @@ def test_runner_overlay_and_default_crop_classifier():
     assert not np.array_equal(img, bed.rgb)
     with pytest.raises(ValueError, match="default_crop"):
         WeedingConfig(default_crop="maize")
+
+
+def test_crop_pieces_closer_than_the_spacing_are_one_plant():
+    from cropsight.weeding.pipeline import merge_crop_pieces
+
+    stems = np.array([[0.0, 0.0, 0], [0.08, 0.0, 0], [0.31, 0.0, 0], [0.05, 0.05, 0],
+                      [np.nan, np.nan, np.nan], [0.25, 0.02, 0]])
+    area = np.array([900, 400, 800, 50, 30, 200])
+    crop = np.array([True, True, True, False, True, True])
+    owner = merge_crop_pieces(stems, area, crop, 0.2)
+    # 1 joins 0 (8 cm); 5 joins 2 (6 cm) not 0 (25 cm); the weed 3 and the stemless 4 stay
+    np.testing.assert_array_equal(owner, [0, 0, 2, 3, 4, 2])
+    # nothing closer than a tiny spacing, no crops, no pieces
+    np.testing.assert_array_equal(merge_crop_pieces(stems, area, crop, 0.01), np.arange(6))
+    np.testing.assert_array_equal(merge_crop_pieces(stems, area, np.zeros(6, bool), 0.2),
+                                  np.arange(6))
+    assert merge_crop_pieces(np.zeros((0, 3)), np.zeros(0), np.zeros(0, bool), 0.2).size == 0

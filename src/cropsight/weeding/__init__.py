@@ -42,7 +42,7 @@ from cropsight.weeding.features import (
 )
 from cropsight.weeding.leaves import leaf_gradient, segment_leaves
 from cropsight.weeding.overlay import draw_weeding_overlay
-from cropsight.weeding.pipeline import WeedingPipeline, process_weeding
+from cropsight.weeding.pipeline import WeedingPipeline, merge_crop_pieces, process_weeding
 from cropsight.weeding.preprocess import preprocess_depth, register_colour_to_depth
 from cropsight.weeding.result import Plant, WeedingResult, observation_records
 from cropsight.weeding.segmentation import Segmentation, segment_vegetation
@@ -65,6 +65,7 @@ from cropsight.weeding.training import (
 from cropsight.weeding.veins import (
     PrimaryVeins,
     VeinBranches,
+    leaf_axes,
     primary_veins,
     ridge_strength,
     vein_branches,
@@ -74,7 +75,8 @@ __all__ = [
     "ClassifierConfig", "ExtractionConfig", "LeafConfig", "PreprocessConfig",
     "SegmentationConfig", "StemRefineConfig", "ToolConfig", "VeinConfig", "WeedingConfig",
     "PlantExtraction", "above_ground_map", "extract_plants", "mexican_hat_responses",
-    "WeedingPipeline", "process_weeding", "preprocess_depth", "register_colour_to_depth",
+    "WeedingPipeline", "process_weeding", "merge_crop_pieces", "preprocess_depth",
+    "register_colour_to_depth",
     "Plant", "WeedingResult", "observation_records", "Segmentation", "segment_vegetation",
     "IrlsCentre", "ground_to_tool", "irls_centre", "segment_weights", "stems_to_ground",
     "CLASSIFIER_NAMES", "ComparisonRow", "CropClassifier", "compare_classifiers",
@@ -82,6 +84,7 @@ __all__ = [
     "PLANT_FEATURES", "PlantFeatures", "plant_features", "leaf_gradient", "segment_leaves",
     "draw_weeding_overlay", "DAT_BINS", "scene_colour_model", "scene_training_set",
     "VeinBranches", "ridge_strength", "vein_branches", "PrimaryVeins", "primary_veins",
+    "leaf_axes",
     "footprint_stems", "DEFAULT_CROPS", "default_classifier", "save_classifier",
     "train_default_classifier", "plant_matrix", "labelled_training_set", "plant_label_image",
     "scene_feature_sets",

@@ -162,6 +162,13 @@ class ExtractionConfig(StageConfig):
         "border or the usable-area circle is cut by the view and keeps its image-centroid "
         "stem, px",
     )
+    crop_spacing_m: float | None = Field(
+        0.2, gt=0,
+        description="pieces the classifier calls crop whose stems lie closer than this on "
+        "the ground are one plant (a crop's leaves part at thin, low petioles, and the "
+        "planting grid puts crops farther apart: 0.3 m in 003_'s beds), m; the biggest piece "
+        "seeds each plant, the others join the nearest seed; None = no merging",
+    )
     assign_radius_ratio: float = Field(
         1.6, gt=0,
         description="vegetation farther than this × canopy radius from every stem becomes its "
@@ -231,6 +238,12 @@ class StemRefineConfig(StageConfig):
         description="a vein segment takes part only if it points at the start centre (the "
         "footprint centroid) within this angle, deg (primary veins radiate from the stem; "
         "90 = all segments, as 003_ wrote it)",
+    )
+    midrib_axis_angle_deg: float = Field(
+        20.0, gt=0, le=90,
+        description="primary lines: a vein line is a midrib only if it lies within this angle "
+        "of its leaf's principal axis (the leaf is symmetric about its midrib; side veins "
+        "leave it at 50-60 deg), deg; 90 = no check",
     )
     min_radial_distance_px: float = Field(
         3.0, ge=0, description="segments whose centre is nearer than this to the start "

@@ -24,7 +24,7 @@ from cropsight.vision.illuminant import illuminant_invariant
 from cropsight.weeding.config import WeedingConfig
 from cropsight.weeding.leaves import segment_leaves
 from cropsight.weeding.stems import footprint_stems, irls_centre, segment_weights
-from cropsight.weeding.veins import primary_veins, vein_branches
+from cropsight.weeding.veins import leaf_axes, primary_veins, vein_branches
 
 __all__ = ["LEAF_FEATURES", "CANOPY_FEATURES", "PLANT_FEATURES", "PlantFeatures",
            "plant_features", "plant_matrix"]
@@ -224,17 +224,20 @@ def _refine_primary(stems, radius_px, veins, leaves, leaf_plant, coords, config)
         weights[sel] = segment_weights(veins.lengths_px[sel], veins.joint_counts[sel])
     stems = stems.copy()
     refined = np.zeros(len(stems), bool)
+    axes = leaf_axes(leaves, leaf_plant.size, coords)
     for _ in range(rc.primary_rounds):  # select radial lines about the centre, re-centre
         stems, refined = _primary_round(stems, radius_px, veins, weights, leaves, leaf_plant,
-                                        coords, rc, refined)
+                                        coords, rc, refined, axes)
     return stems, refined
 
 
-def _primary_round(stems, radius_px, veins, weights, leaves, leaf_plant, coords, rc, refined):
+def _primary_round(stems, radius_px, veins, weights, leaves, leaf_plant, coords, rc, refined,
+                   axes=None):
     leaf_centre = np.full((leaf_plant.size + 1, 2), np.nan)
     leaf_centre[1:] = stems[leaf_plant - 1]
     prim = primary_veins(veins, weights, leaves, coords, rc.primary_distance_px,
-                         centres=leaf_centre, max_angle_rad=math.radians(rc.radial_angle_deg))
+                         centres=leaf_centre, max_angle_rad=math.radians(rc.radial_angle_deg),
+                         axes=axes, max_axis_angle_rad=math.radians(rc.midrib_axis_angle_deg))
     line_plant = leaf_plant[prim.leaf - 1] if prim.leaf.size else np.zeros(0, np.int32)
     stems, refined = stems.copy(), refined.copy()
     sin_tol = math.sin(math.radians(rc.radial_angle_deg))

@@ -21,7 +21,7 @@ from cropsight.weeding.result import Plant, WeedingResult
 from cropsight.weeding.segmentation import segment_vegetation
 from cropsight.weeding.stems import footprint_stems, ground_to_tool, stems_to_ground
 
-__all__ = ["WeedingPipeline", "process_weeding"]
+__all__ = ["WeedingPipeline", "process_weeding", "merge_crop_pieces"]
 
 _M_TO_MM = 1000.0
 
@@ -131,12 +131,6 @@ class WeedingPipeline:
         cfg = self.config
         k = ext.count
         lab = ext.labels
-        on = lab > 0
-        plant_ids, plant_h = lab[on], hmap[on]
-        area_px = np.bincount(plant_ids, minlength=k + 1)[1:]
-        hmax_all = np.zeros(k + 1, np.float32)
-        np.maximum.at(hmax_all, plant_ids, plant_h)  # heights ≥ 0; no sort needed
-        hmax = hmax_all[1:].astype(float)
         stems_px = ext.stems_px
         refined = np.zeros(k, bool)
         leaf_counts = np.zeros(k, int)
@@ -149,6 +143,34 @@ class WeedingPipeline:
             refined = features.refined
             leaf_counts = features.leaf_counts
         ground = seg.ground
+        prob = np.full(k, np.nan)
+        if self.classifier is not None and features is not None:
+            prob = self.classifier.predict_proba(features)
+            spacing = cfg.extraction.crop_spacing_m
+            if spacing is not None:
+                owner = merge_crop_pieces(
+                    stems_to_ground(stems_px, camera, ground), np.bincount(
+                        lab.ravel(), minlength=k + 1)[1:], prob > cfg.classifier.crop_threshold,
+                    spacing)
+                seed, group = np.unique(owner, return_inverse=True)
+                if seed.size < k:  # some pieces joined: relabel, keep the seeds' rows
+                    lab = np.concatenate([[0], group + 1]).astype(np.int32)[lab]
+                    joined = np.bincount(group) > 1
+                    features = _merged_features(features, group, seed)
+                    prob, leaf_counts, k = prob[seed], features.leaf_counts, seed.size
+                    refined = features.refined & ~joined
+                    # a joined plant cut by the view keeps the image centroid of its pieces
+                    rr, cc = np.nonzero(lab)
+                    n = np.maximum(np.bincount(lab[rr, cc], minlength=k + 1)[1:], 1)
+                    centroid = np.stack([np.bincount(lab[rr, cc], cc, k + 1)[1:] / n,
+                                         np.bincount(lab[rr, cc], rr, k + 1)[1:] / n], axis=1)
+                    stems_px = np.where(joined[:, None], centroid, features.stems_px)
+        on = lab > 0
+        plant_ids, plant_h = lab[on], hmap[on]
+        area_px = np.bincount(plant_ids, minlength=k + 1)[1:]
+        hmax_all = np.zeros(k + 1, np.float32)
+        np.maximum.at(hmax_all, plant_ids, plant_h)  # heights ≥ 0; no sort needed
+        hmax = hmax_all[1:].astype(float)
         p_ground = stems_to_ground(stems_px, camera, ground)
         if cfg.extraction.stem_from == "footprint":
             foot_g, foot_px = footprint_stems(lab, cloud.xyz, cloud.valid, k, ground, camera)
@@ -173,10 +195,8 @@ class WeedingPipeline:
             pts = pts_sorted[bounds[i]:bounds[i + 1]]
             if len(pts) >= 3:
                 radius[i] = cv2.minEnclosingCircle(pts.astype(np.float32))[1]
-        prob = np.full(k, np.nan)
         is_crop: list[bool | None] = [None] * k
         if self.classifier is not None and features is not None:
-            prob = self.classifier.predict_proba(features)
             is_crop = [bool(p > cfg.classifier.crop_threshold) for p in prob]
         out = []
         for i in range(k):
@@ -192,6 +212,50 @@ class WeedingPipeline:
                 area_px=int(area_px[i]),
             ))
         return out, features
+
+
+def merge_crop_pieces(stems_ground_m: np.ndarray, area_px: np.ndarray, is_crop: np.ndarray,
+                      spacing_m: float) -> np.ndarray:
+    """(K,) index of the piece that each plant piece joins (itself when it stays alone):
+    crop pieces closer than ``spacing_m`` are one plant.
+
+    Args:
+        stems_ground_m: (K, 3) ground-frame stems, m; area_px: (K,) piece areas;
+        is_crop: (K,) bool; spacing_m: the crop's planting distance below which two crop
+        stems cannot be two plants, m.
+
+    Crop pieces, biggest first, seed a plant unless a seed lies within ``spacing_m``; every
+    other crop piece joins its nearest seed. Weeds and pieces without a stem stay alone.
+    """
+    k = len(area_px)
+    xy = np.asarray(stems_ground_m, np.float64).reshape(-1, 3)[:, :2]
+    crop = np.asarray(is_crop, bool) & np.isfinite(xy).all(axis=1)
+    owner = np.arange(k)
+    order = np.flatnonzero(crop)[np.argsort(-np.asarray(area_px)[crop], kind="stable")]
+    seeds: list[int] = []
+    for i in order:
+        if seeds and np.min(np.hypot(*(xy[seeds] - xy[i]).T)) < spacing_m:
+            continue
+        seeds.append(int(i))
+    if seeds:
+        s = np.asarray(seeds)
+        for i in order:
+            owner[i] = s[np.argmin(np.hypot(*(xy[s] - xy[i]).T))]
+    return owner
+
+
+def _merged_features(features, group: np.ndarray, seed: np.ndarray):
+    """PlantFeatures of the merged plants: each group keeps its seed piece's canopy row,
+    matrix row and stem (the pipeline replaces the stem of a group of several), leaf counts
+    add up and leaves move to their group."""
+    import dataclasses
+
+    counts = np.bincount(group, weights=features.leaf_counts, minlength=seed.size)
+    leaf_plant = group[features.leaf_plant] if features.leaf_plant.size else features.leaf_plant
+    return dataclasses.replace(
+        features, canopy=features.canopy[seed], matrix=features.matrix[seed],
+        stems_px=features.stems_px[seed], refined=features.refined[seed],
+        leaf_counts=counts.astype(int), leaf_plant=leaf_plant)
 
 
 def process_weeding(frame: Frame, config: WeedingConfig | None = None, **kw) -> WeedingResult:

@@ -19,7 +19,8 @@ import numpy as np
 from cropsight.errors import InputError
 from cropsight.weeding.config import VeinConfig
 
-__all__ = ["ridge_strength", "VeinBranches", "vein_branches", "PrimaryVeins", "primary_veins"]
+__all__ = ["ridge_strength", "VeinBranches", "vein_branches", "PrimaryVeins", "primary_veins",
+           "leaf_axes"]
 
 _NEIGHBOURS = np.array([[1, 1, 1], [1, 0, 1], [1, 1, 1]], np.float32)
 
@@ -144,6 +145,29 @@ def vein_branches(gray: np.ndarray, leaves: np.ndarray, config: VeinConfig | Non
     return VeinBranches(skel, joints, mu, dirs, length, leaf_of.astype(np.int32), counts)
 
 
+def leaf_axes(leaves: np.ndarray, n_leaves: int, coords: np.ndarray | None = None
+              ) -> np.ndarray:
+    """(N + 1, 2) unit principal axis of each leaf's pixels (row = leaf id; NaN for a leaf
+    with fewer than three pixels and for row 0), in ``coords`` ((H, W, 2), NaN = none) or
+    image (u, v). A leaf is symmetric about its midrib, so this axis is the midrib's
+    direction: the line that points at the stem."""
+    rr, cc = np.nonzero(leaves)
+    if coords is None:
+        x, y = cc.astype(np.float64), rr.astype(np.float64)
+        ids = leaves[rr, cc]
+    else:
+        q = coords[rr, cc].astype(np.float64)
+        fin = np.isfinite(q).all(axis=1)
+        x, y, ids = q[fin, 0], q[fin, 1], leaves[rr[fin], cc[fin]]
+    out = np.full((n_leaves + 1, 2), np.nan)
+    if ids.size:
+        _, dirs, _, cnt = _branch_lines(ids, x, y, n_leaves + 1)
+        ok = cnt >= 3
+        out[ok] = dirs[ok]
+    out[0] = np.nan
+    return out
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class PrimaryVeins:
     """One primary-vein line per leaf that has veins: ``leaf`` (L,) id, ``points`` (L, 2) a
@@ -160,7 +184,8 @@ class PrimaryVeins:
 def primary_veins(veins: VeinBranches, weights: np.ndarray, leaves: np.ndarray,
                   coords: np.ndarray | None = None, distance: float = 2.0,
                   passes: int = 2, centres: np.ndarray | None = None,
-                  max_angle_rad: float = math.pi / 2) -> PrimaryVeins:
+                  max_angle_rad: float = math.pi / 2, axes: np.ndarray | None = None,
+                  max_axis_angle_rad: float = math.pi / 2) -> PrimaryVeins:
     """003_ §3.5 step 2 carried through: per leaf, each branch seeds a line that is
     refitted (principal axis) to every skeleton pixel of that leaf within ``distance`` of
     it, ``passes`` times; the primary vein is the line of largest Eq. 8 weight × pixels on
@@ -168,7 +193,10 @@ def primary_veins(veins: VeinBranches, weights: np.ndarray, leaves: np.ndarray,
     line through its joints and outscores the side veins. With ``centres`` ((N + 1, 2),
     row = leaf id: a prior stem position per leaf, NaN = none) a line counts only if it
     points at that centre within ``max_angle_rad`` (primary veins radiate from the stem;
-    side veins leave the midrib at 50-60°).
+    side veins leave the midrib at 50-60°). With ``axes`` ((N + 1, 2), row = leaf id: the
+    leaf's principal axis from :func:`leaf_axes`, NaN = none) a line counts only within
+    ``max_axis_angle_rad`` of it: the midrib is the leaf's axis of symmetry, the side veins
+    are not.
 
     ``coords`` (H, W, 2): the skeleton pixels' coordinates (as given to
     :func:`vein_branches`; NaN = none); None = image (u, v).
@@ -199,6 +227,9 @@ def primary_veins(veins: VeinBranches, weights: np.ndarray, leaves: np.ndarray,
                 p0 = pts[on].mean(axis=0)
                 _, _, vt = np.linalg.svd(pts[on] - p0, full_matrices=False)
                 d = vt[0]
+            if axes is not None and np.all(np.isfinite(axes[leaf])) and (
+                    abs(float(d @ axes[leaf])) < math.cos(max_axis_angle_rad)):
+                continue
             if centres is not None and np.all(np.isfinite(centres[leaf])):
                 rel = p0 - centres[leaf]
                 r = math.hypot(rel[0], rel[1])
