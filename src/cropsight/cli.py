@@ -176,6 +176,12 @@ def train_weeding(
         None, "--labels", help="Folder of label PNGs, one per frame in name order: 0 soil, "
         "1 crop, 2 weed, or RGB green crop / red weed (CWFID)."
     ),
+    layers: int = typer.Option(
+        1, "--layers", min=1, max=2, help="1: one crop/weed layer on the plant features "
+        "(leaf statistics only when the config's extract_leaves is on; the shipped defaults "
+        "are this with canopy features); 2: 003_'s two layers, crop leaf or not, then crop or "
+        "not from canopy features + statistics of the crop leaves (extracts leaves)."
+    ),
 ) -> None:
     """Compare the eight crop/weed classifiers by 10-fold CV on synthetic beds or labelled
     frames (003_ Tables 3-5) and save the chosen one."""
@@ -185,31 +191,73 @@ def train_weeding(
     from cropsight.weeding.training import scene_training_set
 
     cfg = WeedingConfig.from_yaml(config) if config else WeedingConfig()
-    cfg = cfg.replace(extract_leaves=True)
     ccfg = cfg.classifier if model is None else cfg.classifier.replace(model=model)
-    if images is not None or labels is not None:
-        X, y, source = _weeding_labelled_set(images, labels, cfg)
+    ccfg = ccfg.replace(seed=seed)
+    if layers == 2:
+        clf, source = _weeding_two_layers(images, labels, scenes, crop, seed, cfg, ccfg)
     else:
-        X, y, _ = scene_training_set(scenes, crop, seed, cfg)
-        source = f"{scenes} synthetic {crop} beds, seed {seed}"
-    typer.echo(f"{len(y)} plants ({int(y.sum())} crop) from {source}")
-    typer.echo(format_comparison(compare_classifiers(X, y, ccfg.replace(seed=seed))))
-    from cropsight.weeding.classify import CropClassifier
+        if images is not None or labels is not None:
+            X, y, source = _weeding_labelled_set(images, labels, cfg)
+        else:
+            X, y, _ = scene_training_set(scenes, crop, seed, cfg)
+            source = f"{scenes} synthetic {crop} beds, seed {seed}"
+        what = "plant and leaf" if cfg.extract_leaves else "canopy"
+        typer.echo(f"{len(y)} plants ({int(y.sum())} crop) from {source}; one layer, {what} "
+                   "features")
+        typer.echo(format_comparison(compare_classifiers(X, y, ccfg)))
+        from cropsight.weeding.classify import CropClassifier
 
-    clf = CropClassifier(ccfg).fit(X, y, source, with_leaves=cfg.extract_leaves)
+        clf = CropClassifier(ccfg).fit(X, y, source, with_leaves=cfg.extract_leaves)
     path = save_classifier(clf, out)
-    typer.echo(f"wrote {path} ({ccfg.model}; versions in {path.name}.json)")
+    typer.echo(f"wrote {path} ({ccfg.model}, {layers} layer{'s' if layers == 2 else ''}, "
+               f"extract_leaves={clf.with_leaves}; versions in {path.name}.json)")
+
+
+def _weeding_two_layers(images, labels, scenes, crop, seed, cfg, ccfg):
+    """``train weeding --layers 2``: print both layers' comparison tables, return the fitted
+    two-layer classifier and a description of its training data."""
+    from cropsight.weeding.classify import format_comparison
+    from cropsight.weeding.training import (
+        labelled_feature_sets,
+        scene_feature_sets,
+        two_layer_comparison,
+    )
+
+    if images is not None or labels is not None:
+        frames, label_images, source = _weeding_labelled_frames(images, labels)
+        sets, plant_y, leaf_y = labelled_feature_sets(frames, label_images, cfg)
+    else:
+        sets, plant_y, leaf_y = scene_feature_sets(scenes, crop, seed, cfg)
+        source = f"{scenes} synthetic {crop} beds, seed {seed}"
+    leaf_rows, plant_rows, clf = two_layer_comparison(sets, plant_y, leaf_y, ccfg, source)
+    n_leaf = sum(len(v) for v in leaf_y)
+    n_crop_leaf = int(sum(int(v.sum()) for v in leaf_y))
+    n_plant = sum(len(v) for v in plant_y)
+    typer.echo(f"layer 1: {n_leaf} leaves ({n_crop_leaf} crop) from {source}")
+    typer.echo(format_comparison(leaf_rows))
+    typer.echo(f"layer 2: {n_plant} plants ({int(sum(int(v.sum()) for v in plant_y))} crop), "
+               "statistics of the leaves layer 1 keeps")
+    typer.echo(format_comparison(plant_rows))
+    return clf, source
 
 
 def _weeding_labelled_set(images: str | None, labels: str | None, cfg):
     """(X, y, description) from a labelled recording for ``train weeding``."""
+    from cropsight.weeding.training import labelled_training_set
+
+    frames, label_images, source = _weeding_labelled_frames(images, labels)
+    X, y, _ = labelled_training_set(frames, label_images, cfg)
+    return X, y, source
+
+
+def _weeding_labelled_frames(images: str | None, labels: str | None):
+    """(frames, label images, description) of a labelled recording for ``train weeding``."""
     from pathlib import Path
 
     import cv2
 
     from cropsight.errors import InputError
     from cropsight.sources import open_source
-    from cropsight.weeding.training import labelled_training_set
 
     if images is None or labels is None:
         raise InputError("--images and --labels go together: a recording and its label PNGs")
@@ -223,8 +271,7 @@ def _weeding_labelled_set(images: str | None, labels: str | None, cfg):
             raise InputError(f"cannot read label image {f}")
         label_images.append(img[..., 2::-1] if img.ndim == 3 else img)  # BGR(A) → RGB
     frames = list(open_source(images))
-    X, y, _ = labelled_training_set(frames, label_images, cfg)
-    return X, y, f"{len(frames)} labelled frames of {images}"
+    return frames, label_images, f"{len(frames)} labelled frames of {images}"
 
 
 # --- recordings: inspect and convert (cropsight.sources) ------------------------------

@@ -68,6 +68,21 @@ def test_train_weeding_on_a_labelled_recording(tmp_path):
     assert "scikit-learn" in meta["versions"]
     half = CliRunner().invoke(app, ["train", "weeding", "--images", str(rec)])
     assert half.exit_code != 0 and "go together" in half.output
+    # 003_'s two layers: both comparison tables, a model with its leaf layer
+    two = tmp_path / "two.pkl"
+    res = CliRunner().invoke(app, ["train", "weeding", "--images", str(rec), "--labels",
+                                   str(labels), "--config", str(cfg), "--out", str(two),
+                                   "--layers", "2", "--model", "lr"])
+    assert res.exit_code == 0, res.output
+    assert "layer 1:" in res.output and "layer 2:" in res.output and "2 layers" in res.output
+    from cropsight.weeding import CropClassifier
+
+    clf = CropClassifier.load(two)
+    assert clf.leaf_model is not None and clf.with_leaves
+    one = CropClassifier.load(model)
+    assert one.leaf_model is None and not one.with_leaves  # the config's canopy features
+    bad = CliRunner().invoke(app, ["train", "weeding", "--layers", "3"])
+    assert bad.exit_code != 0
 
 
 def test_plant_label_images_and_bad_input():

@@ -56,11 +56,13 @@ from cropsight.weeding.stems import (
 )
 from cropsight.weeding.training import (
     DAT_BINS,
+    labelled_feature_sets,
     labelled_training_set,
     plant_label_image,
     scene_colour_model,
     scene_feature_sets,
     scene_training_set,
+    two_layer_comparison,
 )
 from cropsight.weeding.veins import (
     PrimaryVeins,
@@ -87,5 +89,5 @@ __all__ = [
     "leaf_axes",
     "footprint_stems", "DEFAULT_CROPS", "default_classifier", "save_classifier",
     "train_default_classifier", "plant_matrix", "labelled_training_set", "plant_label_image",
-    "scene_feature_sets",
+    "scene_feature_sets", "labelled_feature_sets", "two_layer_comparison",
 ]

@@ -131,7 +131,9 @@ class ComparisonRow:
 
 def compare_classifiers(X, y, config: ClassifierConfig | None = None,
                         names: tuple[str, ...] = CLASSIFIER_NAMES) -> list[ComparisonRow]:
-    """Training and stratified k-fold CV errors of each classifier (003_ Tables 3-5)."""
+    """Training and stratified k-fold CV errors of each classifier (003_ Tables 3-5); a
+    classifier that cannot be fitted on these data (e.g. LDA with fewer samples of a class
+    than features) gets a row of NaN whose parameters say why."""
     from sklearn.model_selection import StratifiedKFold, cross_val_predict
 
     cfg = config if config is not None else ClassifierConfig()
@@ -143,8 +145,14 @@ def compare_classifiers(X, y, config: ClassifierConfig | None = None,
     rows = []
     for name in names:
         model = make_classifier(name, cfg)
-        pred = cross_val_predict(model, X, y, cv=cv).astype(bool)
-        train_err = float(np.mean(model.fit(X, y).predict(X).astype(bool) != y))
+        try:
+            pred = cross_val_predict(model, X, y, cv=cv).astype(bool)
+            train_err = float(np.mean(model.fit(X, y).predict(X).astype(bool) != y))
+        except (np.linalg.LinAlgError, ValueError) as exc:  # e.g. LDA on too few samples
+            nan = float("nan")
+            rows.append(ComparisonRow(name, f"failed: {str(exc)[:40]}", nan, nan, nan, nan,
+                                      nan, nan))
+            continue
         rows.append(ComparisonRow(
             name, _params(name, cfg), train_err, float(np.mean(pred != y)),
             float(np.mean(pred & ~y)), float(np.mean(~pred & y)),

@@ -16,7 +16,8 @@ from cropsight.weeding.config import WeedingConfig
 from cropsight.weeding.pipeline import WeedingPipeline
 
 __all__ = ["DAT_BINS", "scene_training_set", "scene_feature_sets", "scene_colour_model",
-           "LABEL_CROP", "LABEL_WEED", "plant_label_image", "labelled_training_set"]
+           "LABEL_CROP", "LABEL_WEED", "plant_label_image", "labelled_training_set",
+           "labelled_feature_sets", "two_layer_comparison"]
 
 #: single-channel label images: 0 = soil / unlabelled, 1 = crop, 2 = weed; RGB label
 #: images use CWFID's colours, green (0, 255, 0) = crop and red (255, 0, 0) = weed
@@ -174,3 +175,63 @@ def labelled_training_set(frames, label_images, config: WeedingConfig | None = N
     if not xs or not sum(len(y) for y in ys):
         raise InputError("no labelled plants were extracted from the frames")
     return np.concatenate(xs), np.concatenate(ys), info
+
+
+def labelled_feature_sets(frames, label_images, config: WeedingConfig | None = None,
+                          colour_model: ColourLogisticModel | None = None):
+    """For 003_'s two-layer classifier on labelled RGB-D ``frames`` (label images as in
+    :func:`labelled_training_set`): per frame its PlantFeatures, the (K,) crop label of each
+    plant and the (L,) crop label of each leaf (more crop than weed labelled pixels).
+    Leaves are always extracted; plants and leaves without labelled pixels count as weeds
+    (the PlantFeatures rows must stay whole). Returns (features, plant labels, leaf labels)."""
+    cfg = (config if config is not None else WeedingConfig()).replace(extract_leaves=True)
+    pipe = WeedingPipeline(cfg, colour_model, always_features=True)
+    frames, label_images = list(frames), list(label_images)
+    if not frames or len(frames) != len(label_images):
+        raise InputError(f"need one label image per frame, got {len(frames)} frames and "
+                         f"{len(label_images)} label images")
+    feats, plant_y, leaf_y = [], [], []
+    for i, (frame, raw) in enumerate(zip(frames, label_images, strict=True)):
+        lab = plant_label_image(raw)
+        res = pipe.process(frame)
+        if res.features is None or not res.plants:
+            continue
+        if lab.shape != res.labels.shape:
+            raise InputError(f"label image {i} is {lab.shape}, the frame's plants "
+                             f"{res.labels.shape}")
+        votes = []
+        for regions, n in ((res.labels, len(res.plants)),
+                           (res.features.leaf_labels, len(res.features.leaves))):
+            on = regions > 0
+            ids = regions[on]
+            crop = np.bincount(ids, weights=lab[on] == LABEL_CROP, minlength=n + 1)[1:n + 1]
+            weed = np.bincount(ids, weights=lab[on] == LABEL_WEED, minlength=n + 1)[1:n + 1]
+            votes.append(crop > weed)
+        feats.append(res.features)
+        plant_y.append(votes[0])
+        leaf_y.append(votes[1])
+    if not feats:
+        raise InputError("no labelled plants were extracted from the frames")
+    return feats, plant_y, leaf_y
+
+
+def two_layer_comparison(feature_sets, plant_labels, leaf_labels, config=None,
+                         trained_on: str = "labelled plants"):
+    """003_ §3.6 two-layer scheme, compared like Tables 3-5: the eight classifiers by CV on
+    the leaves (layer 1, 11 leaf features, crop leaf or not), then on the plants (layer 2,
+    canopy features + statistics of the leaves the fitted layer-1 model keeps; that model
+    saw every leaf, so layer 2's CV errors are slightly optimistic). Returns (leaf rows,
+    plant rows, the fitted two-layer CropClassifier of ``config.model``)."""
+    from cropsight.weeding.classify import CropClassifier, compare_classifiers
+    from cropsight.weeding.config import ClassifierConfig
+    from cropsight.weeding.features import plant_matrix
+
+    cfg = config if config is not None else ClassifierConfig()
+    sets, ys, ls = list(feature_sets), list(plant_labels), list(leaf_labels)
+    clf = CropClassifier(cfg).fit_two_layer(sets, ys, ls, trained_on)
+    LX = np.concatenate([f.leaves for f in sets])
+    leaf_rows = compare_classifiers(LX, np.concatenate([np.asarray(v, bool) for v in ls]), cfg)
+    X = np.concatenate([plant_matrix(f.canopy, f.leaves, f.leaf_plant, clf._leaf_keep(f))
+                        for f in sets])
+    plant_rows = compare_classifiers(X, np.concatenate(ys), cfg)
+    return leaf_rows, plant_rows, clf
