@@ -148,6 +148,28 @@ def _tomato() -> None:
           f"CPU {t['decode'][2] * 1e3:.1f} ms")
 
 
+def _peese() -> None:
+    """The real 640x480 lettuce series (../shared/data/peese-lettuce-rgbd, 5 dates, ~45-75
+    clusters each): median time per frame over the dates."""
+    root = Path(__file__).resolve().parents[2] / "shared" / "data" / "peese-lettuce-rgbd"
+    if not root.is_dir():
+        print("peese-lettuce-rgbd not found: real 640x480 series skipped")
+        return
+    from test_local_and_series import LETTUCE  # the tests' configuration of this series
+
+    from cropsight.camera import Intrinsics
+    from cropsight.greenhouse.series import find_series, read_frame
+
+    cam = Intrinsics(385.0, 385.0, 319.5, 239.5, 640, 480)  # assumed, as in the tests
+    frames = [read_frame(i, cam) for i in find_series([root])]
+    fns = {f"date {i}": (lambda f=f: process(f, config=LETTUCE)) for i, f in enumerate(frames)}
+    t = _interleaved(fns, dict.fromkeys(fns, 5))
+    res = [process(f, config=LETTUCE) for f in frames]
+    print("peese 640x480 per date: " + "; ".join(
+        f"{len(r.plants)} plants {v[0] * 1e3:.0f} ms wall, CPU {v[2] * 1e3:.0f} ms"
+        for r, v in zip(res, t.values(), strict=True)))
+
+
 def main() -> None:
     rng = np.random.default_rng(0)
     for w, h, n_scenes in ((640, 480, 4), (3840, 2160, 2)):
@@ -194,6 +216,7 @@ def main() -> None:
               f"{peer[2] * 1e3:.0f}); ratio wall {peer[0] / ours[0]:.1f}x, CPU "
               f"{peer[2] / ours[2]:.1f}x (min-wall ratio {peer[1] / ours[1]:.1f}x)")
     _tomato()
+    _peese()
     print(f"load average during the run: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 
 

@@ -314,3 +314,10 @@ class GreenhouseConfig(StageConfig):
         description="BLAS threads while a frame is processed (its matrix products are small: "
         "extra threads only spin); None = leave the BLAS library's own setting",
     )
+    kernel_threads: int | None = Field(
+        1,
+        ge=1,
+        description="numba threads of the compiled kernels (outlier removal) while a frame is "
+        "processed (capped at NUMBA_NUM_THREADS; 1: no parallel region waiting on a busy "
+        "core); None = numba's setting",
+    )

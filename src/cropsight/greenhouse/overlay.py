@@ -12,16 +12,24 @@ __all__ = ["overlay", "colourise_depth"]
 
 _TINT = np.array([255, 0, 255], np.float32)
 _TINT_ALPHA = 0.35
+#: colourise_depth's percentiles are taken over every n-th row and column
+_PERCENTILE_STRIDE_PX = 4
 
 
 def colourise_depth(depth_m: np.ndarray) -> np.ndarray:
-    """(H, W) metres → (H, W, 3) uint8 RGB (turbo, 2nd–98th percentile, NaN black)."""
-    v = depth_m[np.isfinite(depth_m)]
+    """(H, W) metres → (H, W, 3) uint8 RGB (turbo, 2nd–98th percentile, NaN black); the
+    percentiles come from every ``_PERCENTILE_STRIDE_PX``-th row and column."""
+    sub = depth_m[::_PERCENTILE_STRIDE_PX, ::_PERCENTILE_STRIDE_PX]
+    v = sub[np.isfinite(sub)]
+    if v.size == 0:
+        v = depth_m[np.isfinite(depth_m)]
     lo, hi = (np.percentile(v, [2, 98]) if v.size else (0.0, 1.0))
-    g = np.clip((depth_m - lo) / max(hi - lo, 1e-6) * 255, 0, 255)
-    g = np.nan_to_num(g, nan=0).astype(np.uint8)
+    scale = np.float32(255.0 / max(float(hi) - float(lo), 1e-6))
+    g = (np.asarray(depth_m, np.float32) - np.float32(lo)) * scale
+    finite = np.isfinite(g)
+    g = np.clip(np.where(finite, g, np.float32(0.0)), 0, 255).astype(np.uint8)
     rgb = cv2.cvtColor(cv2.applyColorMap(g, cv2.COLORMAP_TURBO), cv2.COLOR_BGR2RGB)
-    rgb[~np.isfinite(depth_m)] = 0
+    rgb[~finite] = 0
     return rgb
 
 
@@ -38,7 +46,7 @@ def overlay(result: GreenhouseResult, color: np.ndarray | None, depth_m: np.ndar
     for p in result.plants:
         c = (int(round(p.top_u_px)), int(round(p.top_v_px)))
         cv2.circle(base, c, int(4 * scale), (255, 0, 0), -1)
-        text = f"{p.id}: {m_to_mm(p.height_m):.0f}+-{m_to_mm(p.height_sigma_m):.0f} mm"
+        text = f"{p.id}: {m_to_mm(p.height_m):.0f}+-{m_to_mm(p.height_sigma_m):.1f} mm"
         if p.is_group:
             text += f" (group {m_to_mm(p.group_height_m):.0f})"
         org = (c[0] + int(6 * scale), c[1] - int(6 * scale))

@@ -224,7 +224,8 @@ def measure_plants(
             if cells is None:
                 cells = ground_cells(valid, xy_m, pot_config.group_cell_m,
                                      pot_config.cell_count_stride_px)
-            g, g_n, _ = group_height(robust, valid, xy_m, labels == k + 1, pot_config, cells)
+            box = RobustField(robust.mean_m[sl], robust.count[sl], robust.window_px)
+            g, g_n, _ = group_height(box, valid[sl], xy_m[sl], mine, pot_config, cells)
             g_h = g - ref
         out.append(
             PlantMeasurement(

@@ -40,7 +40,7 @@ from cropsight.greenhouse.refine import refine_tops
 from cropsight.greenhouse.result import GreenhouseResult
 from cropsight.greenhouse.segmentation import depth_band_mask, hue_band_mask, open_mask
 
-__all__ = ["GreenhouseState", "process", "working_camera", "plane_sample", "blas_threads_limit"]
+__all__ = ["GreenhouseState", "process", "working_camera", "plane_sample", "threads_limit"]
 
 #: percentile of valid depth taken as the bench depth when no sensor height is known
 _BENCH_DEPTH_PERCENTILE = 90.0
@@ -145,16 +145,27 @@ def _blas_controller():
     return ThreadpoolController()
 
 
-def blas_threads_limit(threads: int | None) -> contextlib.AbstractContextManager:
-    """Context that runs BLAS on at most ``threads`` threads (None: unchanged).
+@contextlib.contextmanager
+def threads_limit(blas_threads: int | None, kernel_threads: int | None):
+    """Context that runs BLAS on at most ``blas_threads`` threads and this thread's numba
+    parallel kernels (statistical outlier removal) on at most ``kernel_threads`` (None:
+    unchanged); both are restored on exit.
 
-    The stage's matrix products are small ((N, 3) points by a few planes); a threaded BLAS
-    spends more on waking and spinning its threads than on the product (on a loaded
-    2-core machine, MSAC scoring 8000 points × 64 planes: 8 ms CPU threaded vs 0.16 ms).
+    The stage's matrix products are small ((N, 3) points by a few planes) and its kernels
+    short: extra threads spend more on waking and spinning than they save, and on a loaded
+    machine a parallel region waits for its slowest thread (MSAC scoring 8000 points × 64
+    planes on a loaded 2-core machine: 8 ms CPU with threaded BLAS, 0.16 ms single-threaded).
     """
-    if threads is None:
-        return contextlib.nullcontext()
-    return _blas_controller().limit(limits=threads, user_api="blas")
+    with contextlib.ExitStack() as stack:
+        if blas_threads is not None:
+            stack.enter_context(_blas_controller().limit(limits=blas_threads, user_api="blas"))
+        if kernel_threads is not None:
+            import numba
+
+            before = numba.get_num_threads()
+            numba.set_num_threads(min(kernel_threads, numba.config.NUMBA_NUM_THREADS))
+            stack.callback(numba.set_num_threads, before)
+        yield
 
 
 def _fail(frame: Frame, reason: str, notes: tuple[str, ...], **kw) -> GreenhouseResult:
@@ -167,12 +178,13 @@ def process(
     """Plant heights per pot/group in one RGB-D (or depth-only) frame.
 
     Raises InputError for bad input (no depth, stereo frame, wrong sizes/units); scene-level
-    failure (no valid depth, no bench, no plant) is ``ok=False`` with the reason. BLAS runs
-    on ``config.blas_threads`` threads meanwhile (:func:`blas_threads_limit`).
+    failure (no valid depth, no bench, no plant) is ``ok=False`` with the reason. BLAS and
+    the compiled kernels run on ``config.blas_threads`` and ``config.kernel_threads``
+    threads meanwhile (:func:`threads_limit`).
     """
     config = config or GreenhouseConfig()
     state = state if state is not None else GreenhouseState()
-    with blas_threads_limit(config.blas_threads):
+    with threads_limit(config.blas_threads, config.kernel_threads):
         return _process(frame, state, config)
 
 
