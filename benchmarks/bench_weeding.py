@@ -5,8 +5,11 @@
    sunny. Segmentation success rate (share of images with crop IoU > 75 %, 003_ Eq. 10,
    weed pixels excluded) for fusion, colour-only, depth-only and auto; crop detection
    recall and false-discovery rate with a classifier trained on other seeds and an Eq. 6
-   colour model fitted per crop on three more beds (as 003_ did); stem MAE (mm,
-   pixel error mapped through the fitted ground plane, as 003_ §4.3).
+   colour model fitted per crop on three more beds (as 003_ did), matched one to one (a
+   second detection of a crop is a false one; recall over the crops whose stem is in
+   view); stem MAE (mm, pixel error mapped through the fitted ground plane, as 003_ §4.3;
+   per true plant its nearest crop detection, errors of 0.1 m or more left out and
+   counted).
 2. CWFID (Haug & Ostermann 2014; research-only licence, evaluation only): vegetation IoU
    by k-fold CV of the per-pixel classifier against ExG+Otsu and a CV-tuned fixed raw ExG
    threshold; crop/weed classification of the annotated plants (2D shape and colour
@@ -94,6 +97,7 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
         totals = {m: [] for m in pipes}
         tp = fp = fn = 0
         stem_err = []
+        far = 0
         seed = EVAL_SEED
         for lo, hi in DAT_BINS:
             for weather in ("cloudy", "sunny"):
@@ -119,11 +123,19 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
                         gt_px = tr.stem_pixels[in_view]
                         crops = [p for p in r.plants if p.is_crop]
                         is_true = label_plants(r.labels, tr.plant_instances, n_crop)
-                        ctp += sum(bool(is_true[p.plant_id - 1]) for p in crops)
-                        cfp += sum(not is_true[p.plant_id - 1] for p in crops)
-                        found = {_majority_crop(tr.plant_instances[r.labels == p.plant_id],
-                                                n_crop) for p in crops if is_true[p.plant_id - 1]}
-                        cfn += max(0, int(in_view.sum()) - len(found))
+                        # one-to-one: a crop detection is true when most of it lies on a crop
+                        # not yet matched; weeds and second pieces of a crop are false
+                        found: set[int] = set()
+                        for p in crops:
+                            m = _majority_crop(tr.plant_instances[r.labels == p.plant_id],
+                                               n_crop)
+                            if not is_true[p.plant_id - 1] or m in found:
+                                cfp += 1
+                            else:
+                                found.add(m)
+                        in_found = sum(bool(in_view[m]) for m in found)
+                        ctp += in_found
+                        cfn += int(in_view.sum()) - in_found
                         if crops and len(gt_px):
                             cam = frame.camera
                             pred = np.array([[p.stem_u_px, p.stem_v_px] for p in crops])
@@ -134,6 +146,7 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
                                 # per true plant: its nearest crop detection (003_ §4.3)
                                 d = np.linalg.norm(pg[:, None, :2] - tg[None, :, :2], axis=2)
                                 stem_err.extend((d.min(axis=0) * 1e3)[d.min(axis=0) < 0.1])
+                                far += int(np.sum(d.min(axis=0) >= 0.1))
                 tp, fp, fn = tp + ctp, fp + cfp, fn + cfn
                 rec = ctp / max(ctp + cfn, 1)
                 fdr = cfp / max(ctp + cfp, 1)
@@ -144,7 +157,8 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
                     totals[m] += cell[m]
         print("average          " + " ".join(f"{100 * np.mean(totals[m]):6.1f}%" for m in pipes)
               + f"  {100 * tp / max(tp + fn, 1):5.1f}% {100 * fp / max(tp + fp, 1):5.1f}%"
-              + f"  {np.mean(stem_err) if stem_err else float('nan'):6.1f}")
+              + f"  {np.mean(stem_err) if stem_err else float('nan'):6.1f}"
+              + f"  ({len(stem_err)} plants; {far} with no crop detection within 0.1 m)")
 
 
 def _majority_crop(instances: np.ndarray, n_crop: int) -> int:
@@ -235,7 +249,7 @@ def _mask_features(rgb: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 
 # --- 3. PEESE -----------------------------------------------------------------------------
-def peese(out: Path) -> None:
+def peese(out: Path, docs: Path | None = None) -> None:
     root = DATA / "peese-lettuce-rgbd"
     if not root.is_dir():
         print("PEESE not found, skipped")
@@ -244,9 +258,14 @@ def peese(out: Path) -> None:
     cam = Intrinsics(385.0, 385.0, 319.5, 239.5, 640, 480)
     base = WeedingConfig(extract_leaves=True)
     # RealSense at ~2.1 m: no Kinect corner noise (no usable-area circle); depth σ is
-    # centimetres there, so the vegetation threshold is raised to 30 mm
+    # centimetres there, so the vegetation threshold is raised to 25 mm. Red lettuce covers a
+    # third of the bed and the colour model calls it ground, so the first plane runs through
+    # its tops: the ground is refitted on each tile's lowest points (lower envelope), and
+    # fusion is used throughout (auto's roughness test is fooled by the same plants)
     cfg = base.replace(preprocess=base.preprocess.replace(use_usable_area=False).model_dump(),
-                       segmentation=base.segmentation.replace(height_threshold_m=0.03).model_dump())
+                       segmentation=base.segmentation.replace(
+                           height_threshold_m=0.025, lower_envelope=True,
+                           mode="fusion").model_dump())
     pipe = WeedingPipeline(cfg)
     print("\nPEESE lettuce (fx = fy = 385 px, centred principal point ASSUMED):")
     for p in sorted((root / "rgb").glob("*.png")):
@@ -261,7 +280,14 @@ def peese(out: Path) -> None:
         over = draw_weeding_overlay(rgb, r)
         cv2.imwrite(str(out / f"peese_{p.stem}.png"),
                     cv2.cvtColor(np.concatenate([rgb, over], axis=1), cv2.COLOR_RGB2BGR))
-    print(f"  overlays in {out}")
+        if docs is not None:  # small copies for the README: overlay at 480x360, 128 colours
+            from PIL import Image
+
+            docs.mkdir(parents=True, exist_ok=True)
+            small = cv2.resize(over, (480, 360), interpolation=cv2.INTER_AREA)
+            Image.fromarray(small).quantize(128).save(
+                docs / f"weeding_peese_{p.stem.replace('image_', '')}.png", optimize=True)
+    print(f"  overlays in {out}" + (f" and {docs}" if docs is not None else ""))
 
 
 # --- 4. speed -----------------------------------------------------------------------------
@@ -315,6 +341,8 @@ def main() -> None:
     ap.add_argument("--skip", default="")
     ap.add_argument("--crops", default="lettuce,broccoli")
     ap.add_argument("--out", type=Path, default=Path("/tmp/cropsight-bench-weeding"))
+    ap.add_argument("--docs", type=Path, default=None,
+                    help="PEESE: also write small overlay PNGs there (e.g. docs)")
     ap.add_argument("--default-model", action="store_true",
                     help="synthetic beds: classify with the shipped default model")
     a = ap.parse_args()
@@ -324,7 +352,7 @@ def main() -> None:
     if "cwfid" not in skip:
         cwfid(a.folds)
     if "peese" not in skip:
-        peese(a.out)
+        peese(a.out, a.docs)
     if "synth" not in skip:
         synthetic(a.scenes_per_cell, a.train_scenes, a.crops.split(","), a.default_model)
 

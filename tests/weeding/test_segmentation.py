@@ -114,3 +114,32 @@ def test_missing_depth_at_leaf_edges_takes_the_colour_rule_near_vegetation():
     assert filled.vegetation[ring].mean() > 0.9 > 0.05 > plain.vegetation[ring].mean()
     assert not filled.vegetation[hole].any()
     assert _crop_iou(filled, bed) > _crop_iou(plain, bed) + 0.05
+
+
+def test_lower_envelope_finds_the_soil_under_a_dense_canopy():
+    """Soil-coloured 'plants' 50 mm high cover 62 % of the view in 44-px squares with 12-px
+    gaps: plain RANSAC fits their tops, the lower envelope the soil in the gaps."""
+    rays = CAMERA.ray_grid()
+    n = np.array([0.0, 0.05, -1.0])
+    n /= np.linalg.norm(n)
+    vv, uu = np.mgrid[0:CAMERA.height, 0:CAMERA.width]
+    tops = ((uu % 56) < 44) & ((vv % 56) < 44)
+    height = np.where(tops, 0.05, 0.0)
+    depth = ((height - 0.75) / (rays @ n)).astype(np.float32)
+    rgb = np.empty(CAMERA.shape + (3,), np.uint8)
+    rgb[:] = (132, 102, 78)  # all soil-coloured: colour says nothing
+    cloud = preprocess_depth(depth, CAMERA, rgb, PreprocessConfig(use_usable_area=False))
+    plain = segment_vegetation(cloud, config=SegmentationConfig(mode="depth"))
+    assert np.nanmedian(plain.height_m[tops]) == pytest.approx(0.0, abs=0.005)
+    assert plain.vegetation[tops].mean() < 0.1  # the tops were taken for the ground
+    env = segment_vegetation(cloud, config=SegmentationConfig(mode="depth",
+                                                              lower_envelope=True))
+    assert env.ground.ok
+    assert np.nanmedian(env.height_m[tops]) == pytest.approx(0.05, abs=0.003)
+    # (the step edges are dropped by the neighbour count of Eq. 3, hence < 100 %)
+    assert env.vegetation[tops].mean() > 0.85 and env.vegetation[~tops].mean() < 0.05
+    # the soil alone (no plants): the envelope keeps the plane
+    flat = preprocess_depth(((0.0 - 0.75) / (rays @ n)).astype(np.float32), CAMERA, rgb,
+                            PreprocessConfig(use_usable_area=False))
+    same = segment_vegetation(flat, config=SegmentationConfig(mode="depth", lower_envelope=True))
+    assert same.ground.ok and np.nanmax(np.abs(same.height_m)) < 1e-3

@@ -93,8 +93,9 @@ class SegmentationConfig(StageConfig):
     )
     roughness_sigmas: float = Field(
         2.0, gt=0,
-        description="soil roughness = this many robust σ (1.4826 · median |distance|) of the "
-        "colour-ground points' distance to the plane",
+        description="soil roughness = this many robust σ (1.4826 · median depth below the "
+        "plane) of the colour-ground points lying below it and less than envelope_depth_m "
+        "deep (only below: points above may be plants the colour model calls ground)",
     )
     plant_height_quantile: float = Field(
         0.9, gt=0, lt=1, description="quantile of colour-vegetation heights taken as plant height"
@@ -115,6 +116,24 @@ class SegmentationConfig(StageConfig):
     )
     ground_stride_px: int = Field(
         2, ge=1, description="the ground is fitted on every n-th row and column (speed), px"
+    )
+    lower_envelope: bool = Field(
+        False,
+        description="refit the ground on the lowest points of each tile (below the tile's "
+        "envelope_quantile of height, no deeper than envelope_depth_m): where plants cover "
+        "most of the view and the colour model calls them ground (red lettuce on white "
+        "rafts), the first plane runs through their tops; the soil is what lies lowest",
+    )
+    envelope_tile_px: int = Field(
+        32, ge=4, description="lower envelope: tile size, px (a gap between plants per tile)"
+    )
+    envelope_quantile: float = Field(
+        0.15, gt=0, lt=1, description="lower envelope: share of each tile's points kept"
+    )
+    envelope_depth_m: float = Field(
+        0.15, gt=0,
+        description="lower envelope: points farther than this below the first plane are "
+        "another surface (a floor beside the bed) and are left out, m",
     )
     seed: int = Field(0, description="seed of the RANSAC sampling")
 

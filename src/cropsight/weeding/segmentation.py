@@ -11,6 +11,7 @@ growth; 003_ §5.1 found colour better for broccoli < 7 DAT and lettuce < 12 DAT
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import cv2
 import numpy as np
@@ -59,6 +60,33 @@ def _fill_missing_depth(veg: np.ndarray, valid: np.ndarray, colour_veg: np.ndarr
     return veg | (near & ~valid & colour_veg)
 
 
+def _lower_envelope_fit(cloud: Cloud, first: GroundFit, weights, cfg: SegmentationConfig
+                       ) -> GroundFit:
+    """The ground refitted on each tile's lowest points (``envelope_quantile`` of its
+    heights above ``first``, none deeper than ``envelope_depth_m``); ``first`` when the refit
+    fails."""
+    h = height_above_plane(cloud, first.normal, first.offset_m)
+    h = np.where(cloud.valid & (h > -cfg.envelope_depth_m), h, np.float32(np.nan))
+    t = cfg.envelope_tile_px
+    H, W = h.shape
+    ph, pw = -(-H // t) * t, -(-W // t) * t
+    tiles = np.pad(h, ((0, ph - H), (0, pw - W)), constant_values=np.nan).reshape(
+        ph // t, t, pw // t, t)
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # tiles without a point
+        level = np.nanquantile(tiles, cfg.envelope_quantile, axis=(1, 3))
+    limit = np.repeat(np.repeat(level, t, axis=0), t, axis=1)[:H, :W]
+    with np.errstate(invalid="ignore"):
+        low = np.isfinite(h) & (h <= limit)
+    k = cfg.ground_stride_px
+    sub = Cloud(np.ascontiguousarray(cloud.xyz[::k, ::k]), np.ascontiguousarray(low[::k, ::k]),
+                "camera")
+    w_sub = None if weights is None or cfg.mode == "depth" else np.ascontiguousarray(
+        weights[::k, ::k])
+    refit = fit_ground(sub, cfg.ground, weights=w_sub, rng=cfg.seed)
+    return refit if refit.ok else first
+
+
 def _quantile(values: np.ndarray, q: float) -> float:
     return float(np.quantile(values, q)) if values.size else float("nan")
 
@@ -99,6 +127,8 @@ def segment_vegetation(
                     np.ascontiguousarray(cloud.valid[::k, ::k]), "camera")
         w_sub = None if mode == "depth" else np.ascontiguousarray(weights[::k, ::k])
         ground = fit_ground(sub, cfg.ground, weights=w_sub, rng=cfg.seed)
+    if ground is not None and ground.ok and cfg.lower_envelope:
+        ground = _lower_envelope_fit(cloud, ground, weights, cfg)
     if ground is None or not ground.ok:
         why = "no valid depth" if ground is None else ground.reason
         if mode in ("colour", "auto") and colour_veg is not None:
@@ -122,8 +152,9 @@ def segment_vegetation(
         return Segmentation(True, "", veg, height, p_ground, ground, mode)
     # auto: compare the plants' height with the soil roughness (colour labels both)
     valid = cloud.valid
-    soil_h = np.abs(height[valid & ~colour_veg])
-    rough = _MAD_TO_SIGMA * cfg.roughness_sigmas * float(np.median(soil_h)) if soil_h.size else (
+    soil = height[valid & ~colour_veg]
+    below = -soil[(soil < 0) & (soil > -cfg.envelope_depth_m)]
+    rough = _MAD_TO_SIGMA * cfg.roughness_sigmas * float(np.median(below)) if below.size else (
         float("nan"))
     plant = _quantile(height[valid & colour_veg], cfg.plant_height_quantile)
     early = not np.isfinite(plant) or plant < max(
