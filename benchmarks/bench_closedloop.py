@@ -13,6 +13,10 @@ error ≤ 0.7° mean; 002_ reported 3.85 / 3.00 cm mean and 2.44 / 1.92 cm SD (O
 
     python benchmarks/bench_closedloop.py [--steps-s 100] [--steps-o 160] [--sensor rgbd]
                                           [--camera-forward 0.535] [--lookahead 1.0]
+                                          [--pitch 38] [--goal-smoothing 1] [--history-frames 10]
+                                          [--no-odometry] [--seeds 6] [--paths s,o]
+
+``--no-odometry --goal-smoothing 0.5`` reproduces the stage before the odometry carry-over.
 """
 
 from __future__ import annotations
@@ -46,16 +50,35 @@ def main() -> None:
                          "steering reference uses the same L_d)")
     ap.add_argument("--width", type=int, default=320)
     ap.add_argument("--height", type=int, default=240)
+    ap.add_argument("--pitch", type=float, default=None,
+                    help="camera pitch below the horizon, deg (default: the config's)")
+    ap.add_argument("--goal-smoothing", type=float, default=None,
+                    help="tracking.goal_smoothing gain (1 = none; default: the config's)")
+    ap.add_argument("--history-frames", type=int, default=None,
+                    help="follow.history_frames (0 = no carry-over; default: the config's)")
+    ap.add_argument("--no-odometry", action="store_true",
+                    help="frames carry no pose (the rows stage then keeps no cell history)")
+    ap.add_argument("--seeds", type=int, default=len(SEEDS), help="runs per path (≤ 6)")
+    ap.add_argument("--paths", default="s,o", help="comma-separated paths (s, o, straight)")
     args = ap.parse_args()
     extra = {} if args.camera_forward is None else {"camera_forward_m": args.camera_forward}
+    if args.pitch is not None:
+        extra["camera_pitch_deg"] = args.pitch
+    extra["odometry"] = not args.no_odometry
+    rows = RowsConfig()
     if args.lookahead is not None:
-        rows = RowsConfig()
-        extra["rows_config"] = rows.replace(
-            steering=rows.steering.replace(lookahead_m=args.lookahead))
-    for path, steps in (("s", args.steps_s), ("o", args.steps_o)):
+        rows = rows.replace(steering=rows.steering.replace(lookahead_m=args.lookahead))
+    if args.goal_smoothing is not None:
+        rows = rows.replace(tracking=rows.tracking.replace(goal_smoothing=args.goal_smoothing))
+    if args.history_frames is not None:
+        rows = rows.replace(follow=rows.follow.replace(history_frames=args.history_frames))
+    extra["rows_config"] = rows
+    steps_of = {"s": args.steps_s, "o": args.steps_o, "straight": args.steps_s}
+    for path in args.paths.split(","):
+        steps = steps_of[path]
         pooled_e, rows = [], []
         started = time.perf_counter()
-        for seed in SEEDS:
+        for seed in SEEDS[:args.seeds]:
             cfg = ClosedLoopConfig(path=path, steps=steps, seed=seed, sensor=args.sensor,
                                    width_px=args.width, height_px=args.height, **extra)
             run = simulate_rows(cfg)
@@ -66,13 +89,14 @@ def main() -> None:
             print(f"{path} seed {seed}: {s['steps_count']:4d} steps{flag}"
                   f"  |e| max {100 * s['max_abs_e_m']:6.2f} cm  mean {100 * s['mean_abs_e_m']:5.2f}"
                   f" cm  SD|e| {100 * s['sd_abs_e_m']:5.2f} cm  SD e {100 * s['sd_e_m']:5.2f} cm"
-                  f"  steer err {s['steering_error_mean_deg']:5.2f}°  meas err e "
+                  f"  steer err {s['steering_error_mean_deg']:5.2f}° (bias "
+                  f"{s['steering_bias_deg']:+5.2f}°)  meas err e "
                   f"{100 * s['e_measure_error_mean_m']:5.2f} cm ψ "
                   f"{s['psi_measure_error_mean_deg']:5.2f}°  ok {s['ok_ratio']:.2f}", flush=True)
         e = np.abs(np.concatenate(pooled_e)) * 100
         steer = np.mean([s["steering_error_mean_deg"] for s in rows])
         took = time.perf_counter() - started
-        print(f"{path.upper()} pooled ({len(SEEDS)} runs, {e.size} steps, {took:.0f} s): "
+        print(f"{path.upper()} pooled ({len(rows)} runs, {e.size} steps, {took:.0f} s): "
               f"max |e| {e.max():.2f} cm (target ≤ {TARGET_MAX_E_CM}), mean |e| {e.mean():.2f} cm "
               f"(≤ {TARGET_MEAN_E_CM}; 002_ {PAPER[path][0]}), SD |e| {e.std():.2f} cm "
               f"(≤ {TARGET_SD_E_CM}; 002_ {PAPER[path][1]}), steering error {steer:.2f}° "

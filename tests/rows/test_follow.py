@@ -7,7 +7,13 @@ import pytest
 
 from cropsight.depth import match_stereo
 from cropsight.errors import InputError
-from cropsight.rows import FollowConfig, RowsConfig, fit_followed_row, process
+from cropsight.rows import (
+    FollowConfig,
+    GroundCellHistory,
+    RowsConfig,
+    fit_followed_row,
+    process,
+)
 from cropsight.synth.rows import RowsSceneConfig, render_rows
 
 #: (path, robot yaw from the rows (deg), robot x (m)); seeds 100 + i (benchmark uses 0..)
@@ -115,3 +121,69 @@ def test_open_loop_on_synthetic_rows(synth_frames, disparity_source):
 def test_follow_config_window_is_checked():
     with pytest.raises(ValueError):
         FollowConfig(window_far_m=-1.0)
+
+
+def _pose(x_m, y_m, heading_deg):
+    """T_world_vehicle of a robot at (x, y) with yaw from +y toward +x (x right, y forward)."""
+    h = math.radians(heading_deg)
+    T = np.eye(4)
+    T[:2, 0] = (math.cos(h), -math.sin(h))
+    T[:2, 1] = (math.sin(h), math.cos(h))
+    T[:2, 3] = (x_m, y_m)
+    return T
+
+
+def test_cell_history_carries_cells_by_the_known_motion():
+    cfg = FollowConfig(history_frames=3, cell_m=0.02)
+    hist = GroundCellHistory(cfg)
+    x_ref, y_ref = 0.0, -0.5  # robot centre 0.5 m behind the camera foot
+    first = np.array([[0.11, 1.01, 0.2]])  # a plant cell 1 m ahead of the camera foot
+    assert np.array_equal(hist.merge(first, _pose(0.0, 0.0, 0.0), x_ref, y_ref), first)
+    # drive 0.3 m forward and turn 90° right about the robot centre: the plant, 1.21 m
+    # ahead of the centre and 0.11 m right, is now 1.21 m to its left (x = −1.21) and 0.11 m
+    # ahead of it (y = 0.11 − 0.5 from the camera foot)
+    cfg_wide = FollowConfig(history_frames=3, cell_m=0.02, window_half_width_m=2.0)
+    merged = GroundCellHistory(cfg_wide)
+    merged.merge(first, _pose(0.0, 0.0, 0.0), x_ref, y_ref)
+    out = merged.merge(np.zeros((0, 3)), _pose(0.0, 0.3, 90.0), x_ref, y_ref)
+    assert out.shape == (1, 3)
+    assert out[0, 0] == pytest.approx(-(1.51 - 0.3), abs=0.011)
+    assert out[0, 1] == pytest.approx(0.11 - 0.5, abs=0.011)
+    assert out[0, 2] == pytest.approx(0.2)
+    # straight ahead 0.2 m: the cell is 0.2 m nearer; two frames' cells of one plant average
+    h2 = GroundCellHistory(cfg)
+    h2.merge(first, _pose(0.0, 0.0, 0.0), x_ref, y_ref)
+    out = h2.merge(np.array([[0.11, 0.81, 0.1]]), _pose(0.0, 0.2, 0.0), x_ref, y_ref)
+    assert out.shape == (1, 3)
+    assert out[0, :2] == pytest.approx([0.11, 0.81], abs=0.011)
+    assert out[0, 2] == pytest.approx(0.15)
+
+
+def test_cell_history_forgets_old_frames_and_degenerate_input():
+    cfg = FollowConfig(history_frames=2)
+    hist = GroundCellHistory(cfg)
+    cell = np.array([[0.0, 2.0, 0.1]])
+    for _ in range(4):  # standing still: the same plant cell, once per frame
+        out = hist.merge(cell, _pose(0.0, 0.0, 0.0))
+    assert len(hist.frames) == 3 and out.shape == (1, 3)  # this frame + 2 kept
+    empty = GroundCellHistory(cfg).merge(np.zeros((0, 3)), _pose(1.0, 2.0, 30.0))
+    assert empty.shape == (0, 3)
+    hist.reset()
+    assert hist.frames == []
+    assert hist.merge(np.zeros((0, 3)), _pose(0.0, 0.0, 0.0)).shape == (0, 3)
+    # cells carried beyond history_behind_m behind the camera foot are dropped
+    h = GroundCellHistory(FollowConfig(history_frames=2, history_behind_m=0.2))
+    h.merge(np.array([[0.0, 0.1, 0.1]]), _pose(0.0, 0.0, 0.0))
+    assert h.merge(np.zeros((0, 3)), _pose(0.0, 0.5, 0.0)).shape == (0, 3)
+
+
+def test_cell_history_rejects_bad_poses():
+    hist = GroundCellHistory()
+    with pytest.raises(InputError, match="4×4"):
+        hist.merge(np.zeros((0, 3)), np.eye(3))
+    with pytest.raises(InputError, match="4×4"):
+        hist.merge(np.zeros((0, 3)), np.full((4, 4), np.nan))
+    up = np.eye(4)
+    up[:3, :3] = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]  # forward axis pointing up
+    with pytest.raises(InputError, match="vertical"):
+        hist.merge(np.zeros((0, 3)), up)

@@ -51,7 +51,7 @@ from cropsight.synth.rows import RowsSceneConfig, build_rows_scene
 from cropsight.units import deg_to_rad, m_to_mm, rad_to_deg
 
 __all__ = ["ClosedLoopConfig", "ClosedLoopRun", "simulate_rows", "true_row_pose",
-           "true_pursuit_steer_deg",
+           "true_pursuit_steer_deg", "vehicle_pose",
            "summarise", "write_run", "plot_run", "CRUSH_LIMIT_M"]
 
 #: 002_ §4: the robot crushed no simulated leaves while |d| ≤ 15.6 cm
@@ -101,6 +101,10 @@ class ClosedLoopConfig(StageConfig):
     abort_e_m: float = Field(
         0.5, gt=0, description="stop the run when the true |e| exceeds this (robot lost), m")
     seed: int = Field(0, ge=0, description="seed of the field (plants, weeds, soil) and renders")
+    odometry: bool = Field(
+        True, description="frames carry the robot pose T_world_vehicle from wheel odometry "
+        "(exact here: the kinematic model integrates the wheel speeds without slip), which "
+        "the rows stage uses to carry crop cells over from earlier frames")
     rows_config: RowsConfig = Field(default_factory=RowsConfig,
                                     description="the rows stage (mount offsets set by the sim)")
 
@@ -238,6 +242,17 @@ def _step_pose(x: float, y: float, heading_deg: float, sigma_deg: float,
             float(heading_deg - rad_to_deg(omega * dt)))
 
 
+def vehicle_pose(x_m: float, y_m: float, heading_deg: float) -> np.ndarray:
+    """``T_world_vehicle`` (4×4) of the robot centre at (x_m, y_m) with yaw ``heading_deg``
+    (from +y toward +x); vehicle frame x right, y forward, z up (the ground convention)."""
+    h = deg_to_rad(heading_deg)
+    T = np.eye(4)
+    T[:2, 0] = (math.cos(h), -math.sin(h))  # right axis
+    T[:2, 1] = (math.sin(h), math.cos(h))  # forward axis
+    T[:2, 3] = (x_m, y_m)
+    return T
+
+
 def _render_frame(prepared: PreparedScene, config: ClosedLoopConfig, x: float, y: float,
                   heading_deg: float, t_s: float, seed: int):
     """(Frame, disparity or None) seen from the robot pose."""
@@ -297,6 +312,8 @@ def simulate_rows(config: ClosedLoopConfig | None = None) -> ClosedLoopRun:
             break
         frame, disparity = _render_frame(prepared, config, x, y, heading, t_s,
                                          config.seed * RENDER_SEED_STRIDE + step)
+        if config.odometry:
+            frame = dataclasses.replace(frame, pose=vehicle_pose(x, y, heading))
         r = process(frame, state, stage, disparity=disparity)
         if math.isfinite(r.steering_deg):
             sigma = r.steering_deg
@@ -316,7 +333,8 @@ def simulate_rows(config: ClosedLoopConfig | None = None) -> ClosedLoopRun:
 def summarise(series: list[dict[str, Any]], config: ClosedLoopConfig) -> dict[str, Any]:
     """Run summary: |e| max / mean / SD, SD of e, steering error, measurement errors.
 
-    ``steering_error_mean_deg`` = mean |σ_applied − σ_pure_pursuit(goal on the true path)|;
+    ``steering_error_mean_deg`` = mean |σ_applied − σ_pure_pursuit(goal on the true path)|,
+    ``steering_bias_deg`` the signed mean of the same difference (systematic part);
     ``e_measure_error_mean_m`` / ``psi_measure_error_mean_deg`` = mean |measured − true|
     over the frames that gave a measurement.
     """
@@ -341,6 +359,7 @@ def summarise(series: list[dict[str, Any]], config: ClosedLoopConfig) -> dict[st
         max_abs_psi_deg=float(np.max(np.abs(col("psi_true_deg")))),
         steering_error_mean_deg=float(np.nanmean(np.abs(col("steering_deg")
                                                      - col("steering_true_deg")))),
+        steering_bias_deg=float(np.nanmean(col("steering_deg") - col("steering_true_deg"))),
         ok_ratio=float(ok.mean()),
         within_crush_limit=bool(np.all(np.abs(e) <= CRUSH_LIMIT_M)),
         e_measure_error_mean_m=float(np.mean(np.abs(col("e_m") - e)[meas])) if meas.any()

@@ -20,7 +20,12 @@ from cropsight.rows.elevation import (
     heights_above_ground,
     rasterise_heights,
 )
-from cropsight.rows.follow import FollowedRow, crop_ground_cells, fit_followed_row
+from cropsight.rows.follow import (
+    FollowedRow,
+    GroundCellHistory,
+    crop_ground_cells,
+    fit_followed_row,
+)
 from cropsight.rows.ground import (
     fit_soil_plane,
     forward_axis,
@@ -50,7 +55,8 @@ from cropsight.rows.tracking import RowTracker, TrackOutput, TrackStatus
 
 __all__ = [
     "RowsConfig", "GroundConfig", "ElevationConfig", "EdgeConfig", "NavigationConfig",
-    "FollowConfig", "FollowedRow", "crop_ground_cells", "fit_followed_row", "forward_axis",
+    "FollowConfig", "FollowedRow", "GroundCellHistory", "crop_ground_cells", "fit_followed_row",
+    "forward_axis",
     "ground_frame_from_plane", "InstructionConfig", "SteeringConfig", "RowLinesConfig",
     "TrackingConfig",
     "confidence_image", "EdgeContours", "edge_contours", "vegetation_mask",

@@ -234,6 +234,16 @@ class FollowConfig(StageConfig):
         description="the followed row must have crop within this distance ahead of the "
         "robot reference point, else the frame is a headland (no crop ahead), m",
     )
+    history_frames: int = Field(
+        10, ge=0, description="frames with an odometry pose keep the crop cells of this "
+        "many earlier frames, carried into the current ground frame by the vehicle's motion "
+        "(a local map: fills the ground the camera has passed, under the pure-pursuit goal; "
+        "0 = off), count",
+    )
+    history_behind_m: float = Field(
+        0.6, ge=0, description="carried-over cells are kept down to this distance behind "
+        "the camera foot, m",
+    )
 
 
 class InstructionConfig(StageConfig):
@@ -298,8 +308,10 @@ class TrackingConfig(StageConfig):
         15.0, gt=0, description="a jump in ψ above this is an outlier, deg"
     )
     goal_smoothing: float = Field(
-        0.5, gt=0, le=1, description="smoothing gain of the pure-pursuit goal's lateral offset "
-        "(1 = none)")
+        1.0, gt=0, le=1, description="smoothing gain of the pure-pursuit goal's lateral offset "
+        "(1 = none: the default, since smoothing lags the goal on curves — measured ~1° of "
+        "steering error at 0.5 — and with odometry poses the follow.history_frames carry-over "
+        "filters the row itself; 0.5 was the earlier default), ratio")
     max_jump_goal_m: float = Field(
         0.08, gt=0, description="a jump of the goal's lateral offset above this is an outlier, m")
     hold_frames: int = Field(

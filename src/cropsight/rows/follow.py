@@ -38,7 +38,7 @@ from cropsight.errors import InputError
 from cropsight.rows.config import FollowConfig
 from cropsight.units import deg_to_rad, rad_to_deg
 
-__all__ = ["FollowedRow", "crop_ground_cells", "fit_followed_row"]
+__all__ = ["FollowedRow", "GroundCellHistory", "crop_ground_cells", "fit_followed_row"]
 
 #: smoothing kernel of the heading histogram (bins): a row's leaves spread over a few
 HISTOGRAM_KERNEL = np.array([1.0, 2.0, 3.0, 2.0, 1.0]) / 9.0
@@ -47,6 +47,8 @@ GOAL_SAMPLES = 1001
 #: the local re-fit around the goal: a quadratic, from at least this many cells
 LOCAL_FIT_DEGREE = 2
 LOCAL_FIT_MIN_CELLS = 12
+#: smallest horizontal length of a pose's forward axis (else it is not a ground vehicle)
+MIN_FORWARD_IN_PLANE = 0.5
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -78,9 +80,9 @@ class FollowedRow:
         Gaussian weights of σ ``width_m`` around ``y_centre_m`` (ground y, m): the curve
         near one point, free of the far part's shape; the joint fit where too few cells."""
         c = self.cells_m
-        w = c[:, 2] * np.exp(-0.5 * ((c[:, 1] - y_centre_m) / width_m) ** 2) if c.size else c
         if c.shape[0] < LOCAL_FIT_MIN_CELLS or np.ptp(c[:, 1]) < width_m:
             return self.coeffs
+        w = c[:, 2] * np.exp(-0.5 * ((c[:, 1] - y_centre_m) / width_m) ** 2)
         return np.polyfit(c[:, 1] - self.y_ref_m, c[:, 0], LOCAL_FIT_DEGREE, w=np.sqrt(w))
 
     def goal_point_m(self, distance_m: float, x_ref_m: float = 0.0,
@@ -141,6 +143,78 @@ def crop_ground_cells(
     occ = np.flatnonzero(count)
     cy, cx = np.divmod(occ, nx)
     return np.stack([x0 + (cx + 0.5) * c, y0 + (cy + 0.5) * c, total[occ] / count[occ]], axis=1)
+
+
+def _planar(T_world_vehicle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(R (2, 2), t (2,)) of the horizontal part of ``T_world_vehicle`` (x right, y forward)."""
+    T = np.asarray(T_world_vehicle, dtype=np.float64)
+    if T.shape != (4, 4) or not np.isfinite(T).all():
+        raise InputError(f"the pose must be a finite 4×4 T_world_vehicle, got shape {T.shape}")
+    fwd = T[:2, 1]
+    norm = float(np.hypot(fwd[0], fwd[1]))
+    if norm < MIN_FORWARD_IN_PLANE:
+        raise InputError("the pose's forward axis (y) is nearly vertical: not a ground vehicle")
+    fx, fy = fwd / norm  # the forward axis in the world (x, y)
+    # columns: the vehicle's right axis (forward turned clockwise) and its forward axis
+    return np.array([[fy, fx], [-fx, fy]]), T[:2, 3].copy()
+
+
+@dataclasses.dataclass
+class GroundCellHistory:
+    """The crop cells of the last ``history_frames`` frames, carried into the current
+    ground frame by the vehicle's odometry (a local map of the static plants).
+
+    One frame sees the ground only from ~0.5 m ahead of the camera foot; a pure-pursuit
+    goal 1 m ahead of the robot centre lies nearer, so the row curve there is an
+    extrapolation. Carried over by the known motion between frames, the cells seen in
+    earlier frames fill the ground the camera has passed, so the goal is interpolated and
+    every plant is measured in several frames, with no lag (unlike smoothing the steering).
+
+    Cells are kept in the world frame of ``T_world_vehicle`` (the frame's ``pose``: vehicle
+    x right, y forward, z up, origin the robot reference point); the ground frame of a frame
+    is taken as the vehicle's, shifted to the camera foot, ``(x_ref_m, y_ref_m)`` being the
+    robot reference point in it. Mutable per-run state (the runner's RowsState holds it).
+    """
+
+    config: FollowConfig = dataclasses.field(default_factory=FollowConfig)
+    frames: list = dataclasses.field(default_factory=list)
+
+    def reset(self) -> None:
+        """Forget the stored cells (e.g. after a headland turn or a pose jump)."""
+        self.frames.clear()
+
+    def merge(self, cells: np.ndarray, T_world_vehicle: np.ndarray, x_ref_m: float = 0.0,
+              y_ref_m: float = 0.0) -> np.ndarray:
+        """This frame's cells (M, 3) x, y, weight (m, ground frame) with the stored frames'
+        cells carried into it, re-binned on the ``cell_m`` grid (a cell's weight = mean of
+        its contributions) over y ≥ −``history_behind_m`` → (M′, 3); then stores ``cells``.
+        """
+        cfg = self.config
+        cells = np.asarray(cells, dtype=np.float64).reshape(-1, 3)
+        R, t = _planar(T_world_vehicle)  # p_world = R p_vehicle + t
+        offset = np.array([x_ref_m, y_ref_m])
+        world = (cells[:, :2] - offset) @ R.T + t
+        past = [f for f in self.frames[-cfg.history_frames:]] if cfg.history_frames else []
+        self.frames = past + [np.concatenate([world, cells[:, 2:3]], axis=1)]
+        if not past:
+            return cells
+        old = np.concatenate(past, axis=0)
+        local = (old[:, :2] - t) @ R + offset
+        every = np.concatenate([cells, np.concatenate([local, old[:, 2:3]], axis=1)], axis=0)
+        c = cfg.cell_m
+        x0, y0 = -cfg.window_half_width_m, -cfg.history_behind_m
+        nx = int(math.ceil(2 * cfg.window_half_width_m / c))
+        ny = int(math.ceil((cfg.window_far_m + cfg.history_behind_m) / c))
+        ix = np.floor((every[:, 0] - x0) / c)
+        iy = np.floor((every[:, 1] - y0) / c)
+        keep = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+        flat = (iy[keep] * nx + ix[keep]).astype(np.intp)
+        count = np.bincount(flat, minlength=nx * ny)
+        total = np.bincount(flat, weights=every[keep, 2], minlength=nx * ny)
+        occ = np.flatnonzero(count)
+        cy, cx = np.divmod(occ, nx)
+        return np.stack([x0 + (cx + 0.5) * c, y0 + (cy + 0.5) * c, total[occ] / count[occ]],
+                        axis=1)
 
 
 def _heading_and_rows(cells: np.ndarray, y_ref: float, config: FollowConfig):

@@ -23,7 +23,7 @@ from cropsight.rows.confidence import confidence_image
 from cropsight.rows.config import RowsConfig
 from cropsight.rows.edges import edge_contours
 from cropsight.rows.elevation import elevation_image, heights_above_ground
-from cropsight.rows.follow import crop_ground_cells, fit_followed_row
+from cropsight.rows.follow import GroundCellHistory, crop_ground_cells, fit_followed_row
 from cropsight.rows.ground import ground_transform
 from cropsight.rows.instructions import instruction
 from cropsight.rows.navigation import navigation_parameters
@@ -46,11 +46,14 @@ class RowsState:
     curvature_per_m: float = 0.0
     #: the last goal point's distance ahead of the robot reference (m), steered to while held
     goal_ahead_m: float = math.nan
+    #: crop cells of earlier frames, carried over by the frame poses (odometry)
+    cell_history: GroundCellHistory = dataclasses.field(default_factory=GroundCellHistory)
 
     @classmethod
     def for_config(cls, config: RowsConfig) -> RowsState:
         """A fresh state whose tracker uses ``config.tracking``."""
-        return cls(tracker=RowTracker(config.tracking))
+        return cls(tracker=RowTracker(config.tracking),
+                   cell_history=GroundCellHistory(config.follow))
 
 
 def _colour_and_points(frame: Frame, disparity: np.ndarray | None, config: RowsConfig):
@@ -172,6 +175,9 @@ def process(
     conf = confidence_image(edges.region, elev.grey, config.navigation.confidence_weight)
     nav = navigation_parameters(conf, elev.grey > 0, height, intr, T, config.navigation)
     cells = crop_ground_cells(points, edges.vegetation, T, config.follow)
+    if frame.pose is not None and config.follow.history_frames > 0:
+        cells = state.cell_history.merge(cells, frame.pose, config.navigation.robot_offset_right_m,
+                                         config.navigation.robot_offset_forward_m)
     row = fit_followed_row(cells, config.follow, x_ref_m=config.navigation.robot_offset_right_m,
                            y_ref_m=config.navigation.robot_offset_forward_m)
     debug = {}
