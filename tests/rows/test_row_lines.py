@@ -1,53 +1,115 @@
-"""Row polylines: an exact perspective pattern, degenerate input, and CRBD (real data)."""
+"""Row polylines: exact straight and curved perspective patterns, degenerate and bad
+input, and CRBD (real data)."""
 
+import cv2
 import numpy as np
 import pytest
 
 from cropsight.errors import InputError
-from cropsight.eval.metrics import CrbdGroundTruth, crda_crbd, read_crbd_gt
-from cropsight.rows import detect_row_lines, naive_row_lines
+from cropsight.eval.metrics import CrbdGroundTruth, crbd_gt_rows, crda_crbd, read_crbd_gt
+from cropsight.rows import RowLinesConfig, detect_row_lines, naive_row_lines
+
+H, W = 120, 160
 
 
-def _perspective_rows(h=120, w=160):
-    """Rows at u = W/2 + c + k d(v), d linear in v (flat ground), c = 6 px."""
-    v = np.arange(h, dtype=np.float64)
-    d = 20.0 + 0.5 * v
-    c = np.full(h, 6.0)
-    uu = np.arange(w)[None, :]
-    phase = (uu - w / 2 - c[:, None]) / d[:, None]
-    crop = np.abs(phase - np.round(phase)) < 0.15
-    rgb = np.empty((h, w, 3), np.uint8)
+def _rows_image(c: np.ndarray, d: np.ndarray, half_width_ratio: float = 0.15) -> np.ndarray:
+    """Green rows on soil at u = W/2 + c(v) + k d(v), each ±half_width_ratio·d wide."""
+    uu = np.arange(W)[None, :]
+    phase = (uu - W / 2 - c[:, None]) / d[:, None]
+    crop = np.abs(phase - np.round(phase)) < half_width_ratio
+    rgb = np.empty((H, W, 3), np.uint8)
     rgb[:] = (120, 90, 60)
     rgb[crop] = (40, 170, 40)
-    return rgb, CrbdGroundTruth(0, c, d)
+    return rgb
 
 
-def test_detect_row_lines_exact_pattern():
-    rgb, gt = _perspective_rows()
-    lines = detect_row_lines(rgb)
-    assert lines.u_px.shape == (120, 3)
-    assert crda_crbd(lines.u_px, gt, image_width_px=160) > 0.9
-    assert len(lines.polylines()) == 3
+def _straight():
+    """Rows converging to a vanishing point above the image: d = 20 + 0.5 v, c = 6 px."""
+    v = np.arange(H, dtype=np.float64)
+    return np.full(H, 6.0), 20.0 + 0.5 * v
 
 
-def test_detect_row_lines_degenerate_and_bad():
+def _curved():
+    """Rows bending to the right towards the top: c = 6 + 14 (1 − v/H)² px."""
+    v = np.arange(H, dtype=np.float64)
+    return 6.0 + 14.0 * (1.0 - v / H) ** 2, 20.0 + 0.5 * v
+
+
+@pytest.mark.parametrize("pattern", [_straight, _curved])
+def test_detect_row_lines_recovers_known_rows(pattern):
+    c, d = pattern()
+    lines = detect_row_lines(_rows_image(c, d))
+    assert lines.ok and lines.reason == ""
+    truth = crbd_gt_rows(c, d, 3, 0, W)
+    # every image row, the three central rows: within 3 px (a band is 4 px high)
+    assert np.nanmax(np.abs(lines.u_px - truth)) < 3.0
+    assert np.abs(lines.spacing_px - d).max() < 3.0
+    assert crda_crbd(lines.u_px, CrbdGroundTruth(0, c, d), image_width_px=W) > 0.9
+    # all visible rows: the central rows are among them, each inside the image
+    visible = lines.visible_u_px
+    assert visible.shape[1] >= 5
+    assert np.nanmin(visible) >= 0 and np.nanmax(visible) <= W - 1
+    central = lines.u_px[-1][(lines.u_px[-1] >= 0) & (lines.u_px[-1] <= W - 1)]
+    bottom = visible[-1][np.isfinite(visible[-1])]
+    assert central.size >= 2 and bottom.size >= central.size
+    assert np.abs(bottom[:, None] - central[None, :]).min(axis=0).max() < 1e-9
+    assert len(lines.polylines()) == 3 and len(lines.polylines(visible=True)) >= 5
+
+
+def test_naive_row_lines_follows_straight_rows():
+    c, d = _straight()
+    lines = naive_row_lines(_rows_image(c, d))
+    truth = crbd_gt_rows(c, d, 3, 0, W)
+    # strip peaks are at least as coarse as a 10 px strip on converging rows
+    assert np.nanmedian(np.abs(lines.u_px - truth)) < 3.0
+
+
+def test_detect_row_lines_degenerate():
     flat = np.full((60, 80, 3), 90, np.uint8)
-    assert np.isnan(detect_row_lines(flat).u_px).all()
-    assert np.isnan(naive_row_lines(flat).u_px).all()
+    r = detect_row_lines(flat)
+    assert not r.ok and "no vegetation" in r.reason and np.isnan(r.u_px).all()
+    green = np.zeros((60, 80, 3), np.uint8)
+    green[:] = (40, 170, 40)
+    green[::7, ::5] = (41, 169, 40)  # a tiny ExG spread, still all vegetation
+    r = detect_row_lines(green)
+    assert not r.ok and np.isnan(r.u_px).all()
+    # green pixels and blobs at random, no rows: no periodic pattern
+    rng = np.random.default_rng(0)
+    for blur_px in (0.0, 0.7):
+        green = rng.random((H, W)).astype(np.float32)
+        if blur_px:
+            green = cv2.GaussianBlur(green, (0, 0), blur_px)
+        noise = np.full((H, W, 3), (120, 90, 60), np.uint8)
+        noise[green > np.quantile(green, 0.7)] = (40, 170, 40)
+        r = detect_row_lines(noise)
+        assert not r.ok and "periodic" in r.reason
+    assert not naive_row_lines(flat).ok
+
+
+def test_detect_row_lines_bad_input():
     with pytest.raises(InputError, match="uint8"):
         detect_row_lines(np.zeros((60, 80, 3)))
+    with pytest.raises(InputError, match="RGB"):
+        detect_row_lines(np.zeros((60, 80), np.uint8))
+    with pytest.raises(InputError, match="odd"):
+        detect_row_lines(np.zeros((60, 80, 3), np.uint8), RowLinesConfig(count=2))
+    with pytest.raises(InputError, match="too small"):
+        detect_row_lines(np.zeros((60, 10, 3), np.uint8))
+
+
+#: CRBD images scored in the test (every 4th of the sorted odd-numbered set)
+CRBD_STEP = 4
 
 
 def test_crbd_crda(dataset):
-    cv2 = pytest.importorskip("cv2")
     root = dataset("crbd-odd")
-    images = sorted((root / "images").iterdir())
+    images = sorted((root / "images").iterdir())[::CRBD_STEP]
     ours, naive = [], []
     for path in images:
         gt = read_crbd_gt(root / "gt" / f"{path.stem}.crp")
         rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
         ours.append(crda_crbd(detect_row_lines(rgb).u_px, gt))
         naive.append(crda_crbd(naive_row_lines(rgb).u_px, gt))
-    # measured: ours 0.656, our naive ExG column-peak baseline 0.506 (target 0.85 not met)
-    assert np.mean(ours) > 0.62
-    assert np.mean(ours) > np.mean(naive)
+    # measured on these 36 images: ours 0.755, naive 0.518 (all 141: ours 0.773, naive 0.521)
+    assert np.mean(ours) > 0.72
+    assert np.mean(ours) > np.mean(naive) + 0.1

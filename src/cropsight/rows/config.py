@@ -278,15 +278,17 @@ class SteeringConfig(StageConfig):
 
 
 class RowLinesConfig(StageConfig):
-    """All visible rows as image polylines: per image row, a periodic fit of the green profile."""
+    """All visible rows as image polylines: a periodic-energy fit of the green profile of
+    each horizontal band, the best smooth (spacing, phase) path by dynamic programming
+    (after Vidović, Cupec & Hocenski 2016)."""
 
     min_spacing_px: float = Field(8.0, gt=1, description="smallest row spacing searched, px")
     max_spacing_ratio: float = Field(
         0.7, gt=0, le=1, description="largest row spacing searched, as a share of the width"
     )
-    n_spacings: int = Field(160, ge=8, description="log-spaced spacing candidates, count")
+    n_spacings: int = Field(48, ge=8, description="log-spaced spacing candidates, count")
     max_log_step: float = Field(
-        0.03, gt=0, description="largest change of log spacing from one image row to the next"
+        0.017, gt=0, description="largest change of log spacing from one image row to the next"
     )
     smoothing_degree: int = Field(
         3, ge=1, le=5, description="polynomial degree of the row-centre fit u(v), per row"
@@ -295,6 +297,45 @@ class RowLinesConfig(StageConfig):
         0.02, ge=0, description="rows whose green share is below this carry no row, ratio"
     )
     count: int = Field(3, ge=1, description="rows reported, centred on the image centre, count")
+    band_px: int = Field(
+        4, ge=1, description="image rows averaged into one profile (one DP stage), px"
+    )
+    phase_bins: int = Field(
+        32, ge=8, description="candidate row phases c/d per spacing (c resolution d/bins), count"
+    )
+    max_phase_step_bins: int = Field(
+        2, ge=1, description="largest change of the phase from one band to the next, bins"
+    )
+    transition_penalty: float = Field(
+        0.02, ge=0, description="DP cost per squared bin of spacing or phase change between "
+        "bands, in units of the per-band normalised correlation (−1..1)"
+    )
+    bump_width_ratio: float = Field(
+        0.12, gt=0, le=0.5, description="Gaussian σ of each row bump of the periodic "
+        "template, as a share of the spacing"
+    )
+    template_harmonics: int = Field(
+        3, ge=1, le=8, description="Fourier harmonics of the periodic template, count"
+    )
+    window_spacings: float = Field(
+        1.5, gt=0, description="Gaussian σ of the window centred on the image centre over "
+        "which a band is correlated, in row spacings (the central rows decide; lens "
+        "distortion and uneven ground at the image sides do not)"
+    )
+    min_mean_score: float = Field(
+        0.3, ge=0, le=1, description="mean normalised correlation along the best path below "
+        "which there is no periodic row pattern (ok=False; CRBD images 0.3-0.9, random "
+        "green pixels ≈ 0.2), ratio"
+    )
+    min_exg_contrast: float = Field(
+        0.03, ge=0, description="smallest ExG gap between the vegetation and soil means for "
+        "the split to be real (else the image is all soil or all canopy; faint CRBD "
+        "seedlings ≈ 0.047), ExG units"
+    )
+    min_vegetation_exg: float = Field(
+        0.03, description="mean ExG the vegetation class must reach to be plants (soil ≈ 0; "
+        "pale CRBD seedlings ≈ 0.039), ExG units"
+    )
 
 
 class TrackingConfig(StageConfig):

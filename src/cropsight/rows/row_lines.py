@@ -1,22 +1,34 @@
 """All visible crop rows as image polylines: for each image row v, the columns u of the rows.
 
 Parallel, equally spaced rows on flat ground cross every image row at
-``u = W/2 + c(v) + k·d(v)`` (the CRBD model, Vidović et al. 2016), straight or curved.
-We fit that model directly: each image row's vegetation profile is correlated with
-complex exponentials of candidate periods (its Fourier coefficient at 1/d, plus the
-second harmonic so the fundamental wins over d/2); a dynamic programme picks the period
-path d(v) with the highest total score under a bounded change of log d per row; the
-phase of the coefficient at d(v) gives c(v), unwrapped along v (one physical row keeps
-its k), and both are smoothed by weighted polynomial fits. The cost is two complex
-matrix products of (V, W) × (W, n_spacings): no per-pixel loops.
+``u = W/2 + c(v) + k·d(v)`` (the CRBD model of Vidović, Cupec & Hocenski, "Crop row
+detection by global energy minimization", Pattern Recognition 55, 2016), straight or
+curved, with the spacing d linear in v (perspective). :func:`detect_row_lines` follows
+that paper's scheme:
 
-:func:`naive_row_lines` is the baseline: ExG–Otsu, column sums in horizontal strips, the
-column peaks nearest the centre.
+1. vegetation: excess green above its Otsu threshold, averaged over horizontal bands of
+   ``band_px`` image rows → one (W,) profile per band, mean removed;
+2. periodic energy: each band's profile is correlated with a comb of Gaussian bumps (σ a
+   share of d) at ``c + k·d`` for every candidate spacing d (log-spaced) and phase c/d,
+   written as a few Fourier harmonics, so one complex matrix product scores all
+   (d, c) of all bands; the correlation is taken under a Gaussian window of ``σ =
+   window_spacings·d`` round the image centre and normalised (Pearson-like, −1..1), so
+   every spacing is judged on the same number of rows and wide rows cannot win by
+   sharpness alone;
+3. the globally best smooth path (d(b), c(b)) over all bands by dynamic programming
+   from the bottom band up, with a quadratic penalty on the change of spacing and phase
+   (vectorised over the states: one gather per band);
+4. c is unwrapped along the path (one physical row keeps its k), d(v) fitted as a line,
+   c(v) as a weighted polynomial; the rows k nearest the centre are reported.
+
+:func:`naive_row_lines` is the fair naive baseline: excess-green column profiles per
+horizontal band, peaks tracked from the bottom band up (see its docstring).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import cv2
 import numpy as np
@@ -28,17 +40,14 @@ from cropsight.vision.indices import check_rgb
 
 __all__ = ["RowLines", "detect_row_lines", "naive_row_lines"]
 
-#: weight of the second-harmonic coefficient in a period's score
-HARMONIC_WEIGHT = 0.5
-#: vertical window (image rows) over which coefficients are averaged for the phase
-PHASE_SMOOTH_ROWS = 9
-#: re-fits of the spacing line, and the relative misfit beyond which a row is dropped
-SPACING_REFITS = 4
-SPACING_OUTLIER_RATIO = 0.2
 #: strip height of the naive column-peak baseline, px
-NAIVE_STRIP_PX = 20
+NAIVE_STRIP_PX = 10
 #: box smoothing of the naive baseline's column sums, px
 NAIVE_SMOOTH_PX = 9
+#: a naive peak must reach this share of its strip's highest column sum
+NAIVE_PEAK_RATIO = 0.3
+#: a tracked naive row moves to the nearest peak within this share of the row spacing
+NAIVE_TRACK_RATIO = 0.3
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -46,154 +55,254 @@ class RowLines:
     """``u_px`` (H, m) float64 column of crop row j (left to right) on image row v, NaN
     where no crop was found; ``spacing_px`` (H,) d(v), ``offset_px`` (H,) c(v) of the
     central row (k = 0) from the image centre; ``first_row_index`` the first image row
-    with crop."""
+    with crop; ``visible_u_px`` (H, K) every row k of the fitted pattern that lies in the
+    image on some image row (NaN outside the image), left to right; ``ok`` False with a
+    ``reason`` when the image shows no row pattern (then ``u_px`` is all NaN)."""
 
     u_px: np.ndarray
     spacing_px: np.ndarray
     offset_px: np.ndarray
     first_row_index: int
+    visible_u_px: np.ndarray | None = None
+    ok: bool = True
+    reason: str = ""
 
-    def polylines(self) -> list[np.ndarray]:
-        """One (N, 2) float (u, v) polyline per row, where it is defined."""
-        v = np.arange(self.u_px.shape[0], dtype=np.float64)
+    def polylines(self, visible: bool = False) -> list[np.ndarray]:
+        """One (N, 2) float (u, v) polyline per row, where it is defined: the ``m``
+        central rows, or every visible row with ``visible=True``."""
+        u_all = self.visible_u_px if visible and self.visible_u_px is not None else self.u_px
+        v = np.arange(u_all.shape[0], dtype=np.float64)
         out = []
-        for j in range(self.u_px.shape[1]):
-            ok = np.isfinite(self.u_px[:, j])
-            out.append(np.stack([self.u_px[ok, j], v[ok]], axis=1))
+        for j in range(u_all.shape[1]):
+            ok = np.isfinite(u_all[:, j])
+            out.append(np.stack([u_all[ok, j], v[ok]], axis=1))
         return out
 
 
-def _profiles(rgb: np.ndarray) -> np.ndarray:
-    veg, _, _ = vegetation_mask(rgb)
-    return veg.astype(np.float32)
+def _failed(h: int, count: int, reason: str) -> RowLines:
+    nan = np.full(h, np.nan)
+    return RowLines(np.full((h, count), np.nan), nan, nan.copy(), h,
+                    np.full((h, 0), np.nan), False, reason)
 
 
-def _coefficients(p: np.ndarray, periods: np.ndarray) -> np.ndarray:
-    """(V, W) profiles × periods (n,) → (V, n) complex Σ_u p(u) exp(−2πi (u − W/2)/d)."""
-    w = p.shape[1]
-    u = np.arange(w, dtype=np.float64) - w / 2.0
-    basis = np.exp(-2j * np.pi * np.outer(u, 1.0 / periods)).astype(np.complex64)
-    return p.astype(np.complex64) @ basis
+def _band_profiles(veg: np.ndarray, band_px: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """(H, W) vegetation → (B, W) band means, (B,) band-centre rows v, first row used."""
+    h, w = veg.shape
+    n_bands = h // band_px
+    top = h - n_bands * band_px
+    prof = veg[top:].reshape(n_bands, band_px, w).mean(axis=1, dtype=np.float64)
+    v_band = top + np.arange(n_bands) * band_px + (band_px - 1) / 2.0
+    return prof, v_band, top
 
 
-def _dp_path(score: np.ndarray, max_jump: int) -> np.ndarray:
-    """Best path j(v) through (V, n) scores with |j(v) − j(v−1)| ≤ max_jump → (V,) int."""
-    n_v, n = score.shape
-    acc = score[0].copy()
-    back = np.zeros((n_v, n), dtype=np.intp)
-    idx = np.arange(n)
-    for v in range(1, n_v):
-        best = np.full(n, -np.inf)
-        arg = idx.copy()
-        for s in range(-max_jump, max_jump + 1):
-            src = np.clip(idx + s, 0, n - 1)
-            cand = acc[src]
-            better = cand > best
-            best = np.where(better, cand, best)
-            arg = np.where(better, src, arg)
-        acc = best + score[v]
-        back[v] = arg
-    path = np.empty(n_v, dtype=np.intp)
-    path[-1] = int(np.argmax(acc))
-    for v in range(n_v - 1, 0, -1):
-        path[v - 1] = back[v, path[v]]
+def _template_coefficients(config: RowLinesConfig) -> np.ndarray:
+    """Fourier amplitudes a_n, n = 1..N, of a comb of Gaussian bumps (σ = β d): exp(−2π²n²β²)."""
+    n = np.arange(1, config.template_harmonics + 1)
+    return np.exp(-2.0 * np.pi ** 2 * n ** 2 * config.bump_width_ratio ** 2)
+
+
+@functools.lru_cache(maxsize=8)
+def _spectral_basis(width: int, config: RowLinesConfig) -> tuple[np.ndarray, ...]:
+    """Per image width: candidate spacings (n_d,), windowed harmonic basis (W, n_d·N)
+    complex64, window (W, n_d), its sum and the template norm (n_d,), phase factors
+    (N, n_phi) and phases (n_phi,) as shares of d in [−0.5, 0.5)."""
+    max_period = config.max_spacing_ratio * width
+    if max_period <= config.min_spacing_px:
+        raise InputError(f"image width {width} px is too small for row spacings ≥ "
+                         f"{config.min_spacing_px} px; use a wider image or lower "
+                         "min_spacing_px")
+    d = np.geomspace(config.min_spacing_px, max_period, config.n_spacings)
+    a = _template_coefficients(config)
+    n = np.arange(1, a.size + 1)
+    u = np.arange(width, dtype=np.float64) - width / 2.0
+    window = np.exp(-0.5 * (u[:, None] / (config.window_spacings * d[None, :])) ** 2)
+    basis = np.exp(2j * np.pi * u[:, None, None] * n[None, None, :] / d[None, :, None])
+    basis = (basis * window[:, :, None] * a[None, None, :]).reshape(width, -1)
+    template_norm = np.sqrt((window ** 2).sum(axis=0) * (a ** 2).sum() / 2.0)
+    phase = np.arange(config.phase_bins) / config.phase_bins - 0.5
+    phase_factor = np.exp(-2j * np.pi * n[:, None] * phase[None, :])
+    return (d, basis.astype(np.complex64), window, window.sum(axis=0), template_norm,
+            phase_factor, phase)
+
+
+def _periodic_scores(prof: np.ndarray, width: int, config: RowLinesConfig
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(B, W) profiles → (B, n_d, n_phi) windowed normalised correlation with the comb at
+    spacing d and phase c/d, plus the spacings (n_d,) and phases (n_phi,)."""
+    d, basis, window, window_sum, template_norm, phase_factor, phase = _spectral_basis(
+        width, config)
+    n_b = prof.shape[0]
+    coef = (prof.astype(np.complex64) @ basis).reshape(n_b, d.size, -1)  # (B, n_d, N)
+    corr = np.real(coef @ phase_factor.astype(np.complex64))  # (B, n_d, n_phi)
+    m1 = prof @ window
+    m2 = (prof * prof) @ window
+    spread = np.sqrt(np.maximum(m2 - m1 * m1 / window_sum, 1e-12))  # (B, n_d)
+    return corr / (spread * template_norm)[:, :, None], d, phase
+
+
+@functools.lru_cache(maxsize=8)
+def _transitions(n_d: int, n_phi: int, max_d_step: int, max_phase_step: int,
+                 penalty: float) -> tuple[np.ndarray, np.ndarray]:
+    """DP moves between flattened (d, phase) states: (n_moves, n_states) source index
+    (spacing clipped at the ends, phase circular) and (n_moves, 1) penalty."""
+    i_d, i_phi = np.meshgrid(np.arange(n_d), np.arange(n_phi), indexing="ij")
+    src, cost = [], []
+    for step_d in range(-max_d_step, max_d_step + 1):
+        for step_phi in range(-max_phase_step, max_phase_step + 1):
+            s_d = np.clip(i_d + step_d, 0, n_d - 1)
+            s_phi = (i_phi + step_phi) % n_phi
+            src.append((s_d * n_phi + s_phi).ravel())
+            cost.append(penalty * (step_d ** 2 + step_phi ** 2))
+    return np.array(src), np.array(cost)[:, None]
+
+
+def _best_path(score: np.ndarray, src: np.ndarray, cost: np.ndarray) -> np.ndarray:
+    """Highest-total path through (B, S) state scores from the last band (bottom) to the
+    first, moves given by ``src``/``cost`` (see :func:`_transitions`) → (B,) state."""
+    n_b, n_s = score.shape
+    cols = np.arange(n_s)
+    acc = score[-1].copy()
+    back = np.zeros((n_b, n_s), dtype=np.intp)
+    for b in range(n_b - 2, -1, -1):
+        cand = acc[src] - cost
+        best = np.argmax(cand, axis=0)
+        back[b] = src[best, cols]
+        acc = cand[best, cols] + score[b]
+    path = np.empty(n_b, dtype=np.intp)
+    path[0] = int(np.argmax(acc))
+    for b in range(1, n_b):
+        path[b] = back[b - 1, path[b - 1]]
     return path
 
 
-def _perspective_spacing(v: np.ndarray, d_raw: np.ndarray, weight: np.ndarray) -> np.ndarray:
-    """Rows on a plane: the spacing is linear in v, d = a (v − v_horizon). Weighted fit,
-    then re-fits dropping rows more than SPACING_OUTLIER_RATIO off → (V,) spacing ≥ 1 px."""
-    keep = weight > 0
-    coef = np.array([0.0, float(np.median(d_raw))])
-    for _ in range(SPACING_REFITS):
-        if keep.sum() < 2:
-            break
-        coef = np.polyfit(v[keep], d_raw[keep], 1, w=weight[keep])
-        fit = np.polyval(coef, v)
-        keep = (weight > 0) & (np.abs(d_raw - fit) < SPACING_OUTLIER_RATIO * np.abs(fit))
-    return np.maximum(np.polyval(coef, v), 1.0)
-
-
 def detect_row_lines(rgb: np.ndarray, config: RowLinesConfig | None = None) -> RowLines:
-    """Detect the ``config.count`` rows nearest the image centre in an (H, W, 3) uint8 RGB
-    image (see the module docstring); rows without crop give NaN."""
+    """Detect the crop rows of an (H, W, 3) uint8 RGB image (see the module docstring):
+    the ``config.count`` rows nearest the image centre in ``u_px`` and every visible row
+    in ``visible_u_px``; ok=False with a reason when there is no row pattern."""
     config = config or RowLinesConfig()
     rgb = check_rgb(rgb)
+    if config.count % 2 == 0:
+        raise InputError(f"count must be odd (rows centred on the central one), got "
+                         f"{config.count}")
     h, w = rgb.shape[:2]
-    p = _profiles(rgb)
-    share = p.mean(axis=1)
-    active = share >= config.min_profile_energy_ratio
-    active &= share <= 1.0 - config.min_profile_energy_ratio
-    nan_rows = RowLines(np.full((h, config.count), np.nan), np.full(h, np.nan),
-                        np.full(h, np.nan), h)
-    if active.sum() < max(4, config.smoothing_degree + 2):
-        return nan_rows
-    first = int(np.argmax(active))
-    p = p - p.mean(axis=1, keepdims=True)
-    max_period = config.max_spacing_ratio * w
-    if max_period <= config.min_spacing_px:
-        raise InputError(f"image width {w} px is too small for row spacings ≥ "
-                         f"{config.min_spacing_px} px")
-    periods = np.geomspace(config.min_spacing_px, max_period, config.n_spacings)
-    coef = _coefficients(p, np.concatenate([periods, periods / 2.0]))
-    fund, harm = coef[:, : periods.size], coef[:, periods.size:]
-    score = (np.abs(fund) + HARMONIC_WEIGHT * np.abs(harm)) / w
+    _spectral_basis(w, config)  # the width check, before any scene-level verdict
+    veg, contrast, veg_exg = vegetation_mask(rgb)
+    share = veg.mean()
+    if contrast < config.min_exg_contrast:
+        what = ("vegetation covers the image" if veg_exg >= config.min_vegetation_exg
+                else "no vegetation")
+        return _failed(h, config.count, f"{what}: ExG contrast {contrast:.3f} below "
+                       f"{config.min_exg_contrast}, no crop/soil split")
+    if veg_exg < config.min_vegetation_exg:
+        return _failed(h, config.count, f"no vegetation: mean ExG of the green class "
+                       f"{veg_exg:.3f} below {config.min_vegetation_exg}")
+    if share < config.min_profile_energy_ratio:
+        return _failed(h, config.count, f"no vegetation: green share {share:.3f} below "
+                       f"{config.min_profile_energy_ratio}")
+    if share > 1.0 - config.min_profile_energy_ratio:
+        return _failed(h, config.count, f"vegetation covers the image (share {share:.3f}): "
+                       "no soil between rows")
+    prof, v_band, top = _band_profiles(veg.astype(np.float32), config.band_px)
+    band_share = prof.mean(axis=1)
+    active = ((band_share >= config.min_profile_energy_ratio) &
+              (band_share <= 1.0 - config.min_profile_energy_ratio))
+    if active.sum() < config.smoothing_degree + 2:
+        return _failed(h, config.count, f"only {int(active.sum())} image bands show both "
+                       "crop and soil")
+    first_band = int(np.argmax(active))
+    prof = prof[first_band:] - prof[first_band:].mean(axis=1, keepdims=True)
+    v_band, active = v_band[first_band:], active[first_band:]
+    score, d, phase = _periodic_scores(prof, w, config)
     score[~active] = 0.0
-    log_step = np.log(periods[1] / periods[0])
-    max_jump = max(1, int(np.ceil(config.max_log_step / log_step)))
-    path = _dp_path(score[first:], max_jump)
-    v_all = np.arange(first, h, dtype=np.float64)
-    weight = score[first:][np.arange(path.size), path] * active[first:]
-    d_fit = _perspective_spacing(v_all, periods[path], weight)
-    # the coefficient of each image row at its own period d(v): one row at a time is a
-    # (V, W) elementwise product, not a loop
-    u = np.arange(w, dtype=np.float64) - w / 2.0
-    phase_basis = np.exp(-2j * np.pi * u[None, :] / d_fit[:, None])
-    c_coef = (p[first:] * phase_basis).sum(axis=1)
-    kernel = np.ones(PHASE_SMOOTH_ROWS) / PHASE_SMOOTH_ROWS
-    smoothed = np.convolve(c_coef, kernel, mode="same")
-    phi = np.unwrap(-np.angle(smoothed)[::-1])[::-1]
-    c_raw = phi * d_fit / (2.0 * np.pi)
-    c_poly = np.polyfit(v_all, c_raw, config.smoothing_degree, w=np.abs(smoothed) + 1e-9)
-    c_fit = np.polyval(c_poly, v_all)
+    n_b, n_d, n_phi = score.shape
+    log_step = np.log(d[1] / d[0])
+    max_d_step = max(1, int(np.ceil(config.max_log_step * config.band_px / log_step)))
+    src, cost = _transitions(n_d, n_phi, max_d_step, config.max_phase_step_bins,
+                             config.transition_penalty)
+    flat = score.reshape(n_b, -1)
+    path = _best_path(flat, src, cost)
+    path_score = flat[np.arange(n_b), path]
+    mean_score = float(path_score[active].mean())
+    if mean_score < config.min_mean_score:
+        return _failed(h, config.count, f"no periodic row pattern: mean correlation "
+                       f"{mean_score:.2f} below {config.min_mean_score}")
+    d_band = d[path // n_phi]
+    c_band = phase[path % n_phi] * d_band
+    # unwrap from the bottom up: the same physical row keeps its k
+    for b in range(n_b - 2, -1, -1):
+        c_band[b] += np.round((c_band[b + 1] - c_band[b]) / d_band[b]) * d_band[b]
+    weight = np.maximum(path_score, 0.0) * active + 1e-9
+    v_mean, v_scale = v_band.mean(), v_band.std() + 1.0
+    v_all = np.arange(h, dtype=np.float64)
+    first = int(np.floor(v_band[0] - (config.band_px - 1) / 2.0))
+    v_out = v_all[first:]
+    d_fit = np.polyval(np.polyfit(v_band, d_band, 1, w=weight), v_out)
+    d_fit = np.maximum(d_fit, 1.0)
+    c_poly = np.polyfit((v_band - v_mean) / v_scale, c_band, config.smoothing_degree, w=weight)
+    c_fit = np.polyval(c_poly, (v_out - v_mean) / v_scale)
     # the central row: the k whose bottom-row column is nearest the image centre
-    k0 = -np.round(c_fit[-1] / d_fit[-1])
-    c_centre = c_fit + k0 * d_fit
+    c_centre = c_fit - np.round(c_fit[-1] / d_fit[-1]) * d_fit
     ks = np.arange(config.count) - (config.count - 1) // 2
     u_rows = np.full((h, config.count), np.nan)
     u_rows[first:] = w / 2.0 + c_centre[:, None] + ks[None, :] * d_fit[:, None]
+    k_lo = int(np.floor(np.min((-w / 2.0 - c_centre) / d_fit)))
+    k_hi = int(np.ceil(np.max((w / 2.0 - c_centre) / d_fit)))
+    k_all = np.arange(k_lo, k_hi + 1)
+    u_all = w / 2.0 + c_centre[:, None] + k_all[None, :] * d_fit[:, None]
+    u_all[(u_all < 0) | (u_all > w - 1)] = np.nan
+    seen = np.isfinite(u_all).any(axis=0)
+    visible = np.full((h, int(seen.sum())), np.nan)
+    visible[first:] = u_all[:, seen]
     spacing = np.full(h, np.nan)
     offset = np.full(h, np.nan)
     spacing[first:], offset[first:] = d_fit, c_centre
-    return RowLines(u_rows, spacing, offset, first)
+    return RowLines(u_rows, spacing, offset, first, visible, True, "")
+
+
+def _strip_peaks(prof: np.ndarray) -> np.ndarray:
+    """Local maxima of a (W,) column profile above NAIVE_PEAK_RATIO of its maximum → (P,)."""
+    inner = prof[1:-1]
+    return np.flatnonzero((inner > prof[:-2]) & (inner >= prof[2:]) &
+                          (inner > NAIVE_PEAK_RATIO * max(prof.max(), 1e-9))) + 1
 
 
 def naive_row_lines(rgb: np.ndarray, count: int = 3) -> RowLines:
-    """Baseline: ExG–Otsu mask, column sums per horizontal strip, the ``count`` column
-    peaks nearest the centre per strip, linearly interpolated between strip centres."""
+    """Naive baseline: excess-green–Otsu mask; per horizontal strip of NAIVE_STRIP_PX rows
+    its box-smoothed column sums and their peaks; in the bottom strip the ``count`` peaks
+    nearest the image centre start the rows, and going up each row moves to the peak
+    nearest its last position within NAIVE_TRACK_RATIO of the row spacing (else it
+    stays); columns are linearly interpolated between strip centres."""
     rgb = check_rgb(rgb)
     h, w = rgb.shape[:2]
-    veg = _profiles(rgb)
+    veg = vegetation_mask(rgb)[0].astype(np.float32)
     n_strips = max(1, h // NAIVE_STRIP_PX)
-    centres, cols = [], []
-    for s in range(n_strips):
-        band = veg[s * NAIVE_STRIP_PX:(s + 1) * NAIVE_STRIP_PX]
-        prof = cv2.blur(band.sum(axis=0)[None, :].astype(np.float32), (NAIVE_SMOOTH_PX, 1))[0]
-        inner = prof[1:-1]
-        peaks = np.flatnonzero((inner > prof[:-2]) & (inner >= prof[2:]) &
-                               (inner > 0.3 * max(prof.max(), 1e-9))) + 1
-        if peaks.size < count:
-            continue
-        mid = int(np.argmin(np.abs(peaks - w / 2.0)))
-        lo = int(np.clip(mid - (count - 1) // 2, 0, peaks.size - count))
-        centres.append(s * NAIVE_STRIP_PX + NAIVE_STRIP_PX / 2.0)
-        cols.append(peaks[lo:lo + count].astype(np.float64))
+    sums = veg[h - n_strips * NAIVE_STRIP_PX:].reshape(n_strips, NAIVE_STRIP_PX, w).sum(axis=1)
+    profiles = cv2.blur(sums, (NAIVE_SMOOTH_PX, 1))
+    centres = h - n_strips * NAIVE_STRIP_PX + NAIVE_STRIP_PX * (np.arange(n_strips) + 0.5)
+    track = None
+    cols = np.full((n_strips, count), np.nan)
+    for s in range(n_strips - 1, -1, -1):
+        peaks = _strip_peaks(profiles[s])
+        if track is None:
+            if peaks.size < count:
+                continue
+            mid = int(np.argmin(np.abs(peaks - w / 2.0)))
+            lo = int(np.clip(mid - (count - 1) // 2, 0, peaks.size - count))
+            track = peaks[lo:lo + count].astype(np.float64)
+        elif peaks.size:
+            spacing = np.median(np.diff(track)) if count > 1 else w / 4.0
+            dist = np.abs(peaks[None, :] - track[:, None])
+            near = np.argmin(dist, axis=1)
+            move = dist[np.arange(count), near] <= NAIVE_TRACK_RATIO * abs(spacing)
+            track = np.where(move, peaks[near], track)
+        cols[s] = track
     u = np.full((h, count), np.nan)
-    if not centres:
-        return RowLines(u, np.full(h, np.nan), np.full(h, np.nan), h)
-    cols_arr = np.array(cols)
+    seen = np.isfinite(cols[:, 0])
+    if not seen.any():
+        return _failed(h, count, "no strip with enough column peaks")
     v = np.arange(h, dtype=np.float64)
+    first = int(centres[seen][0] - NAIVE_STRIP_PX / 2.0)
     for j in range(count):
-        u[:, j] = np.interp(v, centres, cols_arr[:, j])
+        u[first:, j] = np.interp(v[first:], centres[seen], cols[seen, j])
     spacing = np.nanmean(np.diff(u, axis=1), axis=1) if count > 1 else np.full(h, np.nan)
-    return RowLines(u, spacing, u[:, (count - 1) // 2] - w / 2.0, 0)
+    return RowLines(u, spacing, u[:, (count - 1) // 2] - w / 2.0, first)
