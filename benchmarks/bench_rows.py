@@ -3,6 +3,7 @@ given, against a naive per-row Python implementation of 002_'s navigation (O, A,
 
 from __future__ import annotations
 
+import sys
 import time
 
 import numpy as np
@@ -59,6 +60,45 @@ def naive_navigation(rgb: np.ndarray, disparity: np.ndarray) -> tuple[float, flo
     return float(abs(a - u_o) - abs(b - u_o)), float(u_o)
 
 
+def crbd() -> None:
+    """CRDA (Vidović et al. 2016, CRDA.m rule) of our row lines and of the naive baseline
+    on CRBD, all images and per half (the first half was used for tuning), with the CPU
+    and wall time per image, ours and naive interleaved."""
+    import cv2
+
+    from cropsight.eval.bench import data_root
+    from cropsight.eval.metrics import crda_crbd, read_crbd_gt
+    from cropsight.rows import detect_row_lines, naive_row_lines
+
+    root = data_root()
+    if root is None or not (root / "crbd-odd").is_dir():
+        print("CRBD: crbd-odd not found, skipped")
+        return
+    root = root / "crbd-odd"
+    methods = {"ours": lambda rgb: detect_row_lines(rgb).u_px,
+               "naive": lambda rgb: naive_row_lines(rgb).u_px}
+    scores = {name: [] for name in methods}
+    cpu = {name: [] for name in methods}
+    wall = {name: [] for name in methods}
+    paths = sorted((root / "images").iterdir())
+    for path in paths:
+        gt = read_crbd_gt(root / "gt" / f"{path.stem}.crp")
+        rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
+        for name, method in methods.items():
+            t_wall, t_cpu = time.perf_counter(), time.process_time()
+            u = method(rgb)
+            cpu[name].append(time.process_time() - t_cpu)
+            wall[name].append(time.perf_counter() - t_wall)
+            scores[name].append(crda_crbd(u, gt))
+    half = len(paths) // 2
+    for name in methods:
+        s = np.array(scores[name])
+        print(f"CRBD CRDA {name}: all {len(s)} {s.mean():.3f}, first half ({half}, tuning) "
+              f"{s[:half].mean():.3f}, second half ({len(s) - half}) {s[half:].mean():.3f}; "
+              f"per 320x240 image CPU {1000 * np.median(cpu[name]):.1f} ms, wall "
+              f"{1000 * np.median(wall[name]):.1f} ms (medians) (target CRDA 0.85)")
+
+
 def _load_average() -> str:
     """The 1-minute load average (Linux), or '?' where /proc is absent."""
     try:
@@ -87,7 +127,11 @@ def main() -> None:
           f"{REPEATS} warm runs), naive {naive * 1000:.1f} ms, ratio {naive / ours:.1f}x "
           f"(load average {_load_average()}; target 40 ms)")
     open_loop()
+    crbd()
 
 
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:] == ["crbd"]:
+        crbd()
+    else:
+        main()
