@@ -104,8 +104,9 @@ def _template_coefficients(config: RowLinesConfig) -> np.ndarray:
 @functools.lru_cache(maxsize=8)
 def _spectral_basis(width: int, config: RowLinesConfig) -> tuple[np.ndarray, ...]:
     """Per image width: candidate spacings (n_d,), windowed harmonic basis (W, n_d·N)
-    complex64, window (W, n_d), its sum and the template norm (n_d,), phase factors
-    (N, n_phi) and phases (n_phi,) as shares of d in [−0.5, 0.5)."""
+    real and imaginary parts (float32), window (W, n_d), its sum and the template norm
+    (n_d,), phase factors (N, n_phi) real and imaginary, and the phases (n_phi,) as
+    shares of d in [−0.5, 0.5)."""
     max_period = config.max_spacing_ratio * width
     if max_period <= config.min_spacing_px:
         raise InputError(f"image width {width} px is too small for row spacings ≥ "
@@ -121,19 +122,24 @@ def _spectral_basis(width: int, config: RowLinesConfig) -> tuple[np.ndarray, ...
     template_norm = np.sqrt((window ** 2).sum(axis=0) * (a ** 2).sum() / 2.0)
     phase = np.arange(config.phase_bins) / config.phase_bins - 0.5
     phase_factor = np.exp(-2j * np.pi * n[:, None] * phase[None, :])
-    return (d, basis.astype(np.complex64), window, window.sum(axis=0), template_norm,
-            phase_factor, phase)
+    return (d, np.ascontiguousarray(basis.real, np.float32),
+            np.ascontiguousarray(basis.imag, np.float32), window, window.sum(axis=0),
+            template_norm, np.ascontiguousarray(phase_factor.real, np.float32),
+            np.ascontiguousarray(phase_factor.imag, np.float32), phase)
 
 
 def _periodic_scores(prof: np.ndarray, width: int, config: RowLinesConfig
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(B, W) profiles → (B, n_d, n_phi) windowed normalised correlation with the comb at
     spacing d and phase c/d, plus the spacings (n_d,) and phases (n_phi,)."""
-    d, basis, window, window_sum, template_norm, phase_factor, phase = _spectral_basis(
-        width, config)
+    (d, basis_re, basis_im, window, window_sum, template_norm, phase_re, phase_im,
+     phase) = _spectral_basis(width, config)
     n_b = prof.shape[0]
-    coef = (prof.astype(np.complex64) @ basis).reshape(n_b, d.size, -1)  # (B, n_d, N)
-    corr = np.real(coef @ phase_factor.astype(np.complex64))  # (B, n_d, n_phi)
+    # real arithmetic, 2-D products: Re(Σ_n coef_n · phase_n), coef (B·n_d, N)
+    prof32 = prof.astype(np.float32)
+    coef_re = (prof32 @ basis_re).reshape(n_b * d.size, -1)
+    coef_im = (prof32 @ basis_im).reshape(n_b * d.size, -1)
+    corr = (coef_re @ phase_re - coef_im @ phase_im).reshape(n_b, d.size, -1)  # (B, n_d, n_phi)
     m1 = prof @ window
     m2 = (prof * prof) @ window
     spread = np.sqrt(np.maximum(m2 - m1 * m1 / window_sum, 1e-12))  # (B, n_d)
