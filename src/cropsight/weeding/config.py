@@ -93,9 +93,9 @@ class SegmentationConfig(StageConfig):
     )
     roughness_sigmas: float = Field(
         2.0, gt=0,
-        description="soil roughness = this many robust σ (1.4826 · median depth below the "
-        "plane) of the colour-ground points lying below it and less than envelope_depth_m "
-        "deep (only below: points above may be plants the colour model calls ground)",
+        description="soil roughness = this many robust σ (1.4826 · median |distance|) of the "
+        "colour-ground points' distance to the plane (those within envelope_depth_m of it: "
+        "farther ones are another surface, such as a floor beside the bed)",
     )
     plant_height_quantile: float = Field(
         0.9, gt=0, lt=1, description="quantile of colour-vegetation heights taken as plant height"

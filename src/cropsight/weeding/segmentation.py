@@ -152,9 +152,9 @@ def segment_vegetation(
         return Segmentation(True, "", veg, height, p_ground, ground, mode)
     # auto: compare the plants' height with the soil roughness (colour labels both)
     valid = cloud.valid
-    soil = height[valid & ~colour_veg]
-    below = -soil[(soil < 0) & (soil > -cfg.envelope_depth_m)]
-    rough = _MAD_TO_SIGMA * cfg.roughness_sigmas * float(np.median(below)) if below.size else (
+    soil_h = np.abs(height[valid & ~colour_veg])
+    soil_h = soil_h[soil_h < cfg.envelope_depth_m]  # farther: another surface (a floor)
+    rough = _MAD_TO_SIGMA * cfg.roughness_sigmas * float(np.median(soil_h)) if soil_h.size else (
         float("nan"))
     plant = _quantile(height[valid & colour_veg], cfg.plant_height_quantile)
     early = not np.isfinite(plant) or plant < max(
