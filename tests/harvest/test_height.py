@@ -122,7 +122,7 @@ def test_terrain_slope_degenerate_and_bad_input():
     nan = terrain_slope(np.full(CAM.shape, np.nan, np.float32), CAM, T, strip, None)
     assert not nan.ok and "harvested-side points" in nan.reason
     steep = terrain_slope(plane_depth(0.15, 0.0, 0.3), CAM, T, strip, None,
-                          HeightConfig(terrain_height_band_m=(-1.0, 2.0)))
+                          HeightConfig(terrain_height_band_m=(-1.0, 2.0), terrain_stride_px=2))
     assert not steep.ok and "exceeds" in steep.reason
     with pytest.raises(InputError, match="float32"):
         terrain_slope(np.zeros(CAM.shape), CAM, T, strip, None)

@@ -125,3 +125,40 @@ def test_paper_setting_collapses_to_one_tree_and_ensembles_are_real():
         cross_validate_boosted_trees(x, y, candidates=[(10,)], folds=4)
     with pytest.raises(InputError, match="learning_rate"):
         cross_validate_boosted_trees(x, y, candidates=[(10, 2, 0.0)], folds=4)
+
+
+def test_frame_relative_features_known_answer_and_checks():
+    from cropsight.harvest.segmentation import FRAME_RELATIVE_COLUMNS, frame_relative
+
+    feats = np.zeros((3, 16))
+    feats[:, 0] = [0.1, 0.2, 0.6]  # hue means: median 0.2
+    feats[:, 6] = [5.0, 1.0, 3.0]  # gradient magnitude: median 3
+    feats[:, 10] = 7.0  # orientation histogram: not made relative
+    rel = frame_relative(feats)
+    assert rel.shape == (3, FRAME_RELATIVE_COLUMNS)
+    np.testing.assert_allclose(rel[:, 0], [-0.1, 0.0, 0.4])
+    np.testing.assert_allclose(rel[:, 6], [2.0, -2.0, 0.0])
+    np.testing.assert_array_equal(rel[:, 1:6], 0.0)
+    np.testing.assert_array_equal(frame_relative(np.ones((1, 16))), 0.0)  # one superpixel
+    with pytest.raises(InputError, match="superpixel features"):
+        frame_relative(np.ones((0, 16)))
+    with pytest.raises(InputError, match="superpixel features"):
+        frame_relative(np.ones(16))
+
+
+def test_frame_relative_features_in_segmentation_and_old_models(small_model, tmp_path):
+    from cropsight.harvest.segmentation import compute_superpixels
+
+    img, _ = edge_image(seed=9)
+    on = SegmentationConfig(work_width_px=320, n_segments_count=120)
+    _, f_on = compute_superpixels(img, on)
+    _, f_off = compute_superpixels(img, on.replace(frame_relative_features=False))
+    assert f_off.shape[1] == 16 and f_on.shape[1] == 23
+    np.testing.assert_allclose(f_on[:, :16], f_off, rtol=1e-6, atol=1e-9)
+    # a model file written before the option existed was made with the 16-D features
+    path = save_model(small_model, tmp_path / "m.joblib")
+    meta_path = tmp_path / "m.joblib.json"
+    meta = json.loads(meta_path.read_text())
+    del meta["segmentation"]["frame_relative_features"]
+    meta_path.write_text(json.dumps(meta))
+    assert load_model(path).segmentation.frame_relative_features is False

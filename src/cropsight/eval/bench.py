@@ -36,7 +36,7 @@ from cropsight.errors import InputError
 
 __all__ = ["BenchRow", "BenchSpec", "BENCHES", "BENCH_FIRST_SEED", "SETTINGS", "PAPER",
            "bench_set", "bench_cache_dir", "run_bench", "markdown_table", "data_root",
-           "harvest_scene", "rows_scene", "weeding_scene", "greenhouse_scene",
+           "scene_frame", "harvest_scene", "rows_scene", "weeding_scene", "greenhouse_scene",
            "cwfid_vegetation_iou", "peese_lettuce", "linear_fit_r2", "PEESE_INTRINSICS"]
 
 SETTINGS = ("default", "hard")
@@ -172,10 +172,25 @@ SCENES: dict[str, Callable[[np.random.Generator, str, float], Any]] = {
     "greenhouse": greenhouse_scene}
 
 
+def scene_frame(app: str, seed: int, setting: str = "default", scale: float = 1.0,
+                frames: int = 1) -> Any:
+    """Scene ``seed`` of ``app`` in ``setting``: the one scene definition of the bench sets
+    (``benchmarks/bench_harvest.py`` imports it too). ``frames`` = 1: its first SynthFrame;
+    more: the list of ``frames`` consecutive SynthFrames of one recording of that scene
+    (the vehicle driving on, :func:`~cropsight.synth.export.synth_frames`)."""
+    from cropsight.synth.export import synth_frames
+
+    if app not in SCENES or setting not in SETTINGS:
+        raise InputError(f"no bench scene for app '{app}' / setting '{setting}'; apps: "
+                         f"{', '.join(SCENES)}; settings: {', '.join(SETTINGS)}")
+    cfg = SCENES[app](np.random.default_rng(seed), setting, scale)
+    items = list(synth_frames(app, frames, seed, cfg))
+    return items[0] if frames == 1 else items
+
+
 def bench_set(app: str, setting: str, frames: int, scale: float = 1.0) -> list[Any]:
     """The ``frames`` SynthFrames of ``app``'s set in ``setting`` (cached after first use)."""
     import cropsight
-    from cropsight.synth.export import synth_frames
 
     if app not in SCENES or setting not in SETTINGS:
         raise InputError(f"no bench set for app '{app}' / setting '{setting}'; apps: "
@@ -189,11 +204,7 @@ def bench_set(app: str, setting: str, frames: int, scale: float = 1.0) -> list[A
         with path.open("rb") as fh:
             return pickle.load(fh)
     first = BENCH_FIRST_SEED[app] + SETTING_SEED_STEP * SETTINGS.index(setting)
-    items = []
-    for i in range(frames):
-        seed = first + i
-        cfg = SCENES[app](np.random.default_rng(seed), setting, scale)
-        items.append(next(iter(synth_frames(app, 1, seed, cfg))))
+    items = [scene_frame(app, first + i, setting, scale) for i in range(frames)]
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
     with tmp.open("wb") as fh:

@@ -79,6 +79,16 @@ class SegmentationConfig(StageConfig):
     lodged_class: bool = Field(
         False, description="train a 3-class model (harvested / unharvested / lodged)"
     )
+    frame_relative_features: bool = Field(
+        True,
+        description="append to 000_'s 16-D feature its first 7 (HSV means and spreads, mean "
+        "gradient magnitude) minus their median over the frame's superpixels (23-D): the "
+        "contrast against the rest of the view, which light, white balance and crop colour "
+        "shift together (unitless feature units). Default model, superpixel F1 on cropsight "
+        "bench's 20 frames / bench_harvest's 50: 0.862 / 0.954 with 16-D, 0.976 / 0.976 with "
+        "23-D (160 training scenes, 15 × depth 6). A model saved without this field was made "
+        "with 16-D features and loads with it off",
+    )
     seed: int = Field(0, description="seed of the CV split and the trees")
 
 
@@ -304,19 +314,23 @@ class HeightConfig(StageConfig):
         "slope alone lifts the ground by 2-3.5 cm",
     )
     terrain_across_m: tuple[float, float] = Field(
-        (0.3, 3.0),
+        (0.3, 10.0),
         description="terrain fit: harvested-side band, distance from the cut edge (m)",
     )
     terrain_y_m: tuple[float, float] = Field(
-        (1.5, 5.0),
-        description="terrain fit: ground y band ahead of the origin (m; stereo range σ grows "
-        "as Z², so far stubble is left out)",
+        (0.5, 15.0),
+        description="terrain fit: ground y band ahead of the origin (m). Wide, so that one "
+        "frame's plane averages over many undulation bumps (3 cm over 1.5-3 m on the "
+        "synthetic fields) and follows the field's slope and the IMU's pitch error; the far "
+        "stubble's larger stereo σ (∝ Z²) is left to the Tukey weights. Cold-start cell "
+        "height error on 47 bench frames (SGBM at 0.75, IMU noise): 3.72 cm with (1.5, 5) × "
+        "(0.3, 3) and 4 prior frames, 2.98 cm with these bands and no prior",
     )
     terrain_height_band_m: tuple[float, float] = Field(
         (-0.3, 0.6), description="terrain fit: points with level heights in this band (m)"
     )
     terrain_stride_px: int = Field(
-        4, ge=1, description="terrain fit: every n-th pixel row/column of its window"
+        6, ge=1, description="terrain fit: every n-th pixel row/column of its window"
     )
     terrain_min_points_count: int = Field(
         500, ge=3, description="terrain fit: fewest harvested-side points for a slope"
@@ -341,10 +355,11 @@ class HeightConfig(StageConfig):
         "the field's slope",
     )
     terrain_prior_frames_count: int = Field(
-        4, ge=0,
+        0, ge=0,
         description="the run's slope starts level (gravity) with the weight of this many "
         "frames, so one frame's undulation does not tilt the first heights (0 = the first "
-        "frame's fit as is)",
+        "frame's fit as is: the wide fit bands average the undulation out already; "
+        "one prior frame with them: 3.23 cm cold-start error against 2.98 cm on those frames)",
     )
 
 

@@ -48,7 +48,7 @@ CLASS_NAMES: dict[int, str] = {0: "harvested", 1: "unharvested", 2: "lodged"}
 #: seeds below 10_000; these never overlap them)
 DEFAULT_TRAIN_SEED = 910_000
 #: synthetic scenes rendered to train the default model
-DEFAULT_TRAIN_SCENES = 48
+DEFAULT_TRAIN_SCENES = 160
 METADATA_SUFFIX = ".json"
 DEFAULT_MODEL_NAME = "harvest-default.joblib"
 
@@ -94,6 +94,14 @@ def save_model(model: HarvestModel, path: str | Path) -> Path:
     return path
 
 
+def _saved_segmentation(saved: dict[str, Any] | None) -> SegmentationConfig:
+    """The segmentation settings of a saved model; one saved before
+    ``frame_relative_features`` existed was made with the 16-D features (off)."""
+    saved = dict(saved or {})
+    saved.setdefault("frame_relative_features", False)
+    return SegmentationConfig.from_dict(saved)
+
+
 def load_model(path: str | Path, *, allow_version_mismatch: bool = True) -> HarvestModel:
     """Read a model written by :func:`save_model`.
 
@@ -129,7 +137,7 @@ def load_model(path: str | Path, *, allow_version_mismatch: bool = True) -> Harv
     report = meta.get("cv_report")
     return HarvestModel(
         classifier=classifier,
-        segmentation=SegmentationConfig.from_dict(meta.get("segmentation")),
+        segmentation=_saved_segmentation(meta.get("segmentation")),
         report=CVReport.from_dict(report) if report else None,
         metadata={k: v for k, v in meta.items() if k not in ("segmentation", "cv_report")},
     )

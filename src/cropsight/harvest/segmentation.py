@@ -2,6 +2,8 @@
 
 The frame is resized to the configured work width (aspect kept), V-equalised, cut into
 SLIC superpixels, described by the 16-D feature of :mod:`cropsight.vision.superpixels`
+(plus its colour and gradient terms relative to the frame's median, 23-D, when
+``SegmentationConfig.frame_relative_features``; see :func:`frame_relative`)
 and classified per superpixel. Class values: 0 harvested, 1 unharvested, 2 lodged (only
 in a 3-class model); see :mod:`cropsight.harvest.config` for the training-mask values.
 """
@@ -30,6 +32,7 @@ __all__ = [
     "work_size",
     "prepare_work_image",
     "compute_superpixels",
+    "frame_relative",
     "superpixel_majority_labels",
     "training_samples",
     "segment",
@@ -45,7 +48,7 @@ class Segmentation:
 
     labels: (h, w) int32 superpixel ids 0..n-1; classes: (n,) int class per superpixel;
     unharvested_prob: (n,) probability that a superpixel is not harvested (all crop
-    classes together); features: (n, 16).
+    classes together); features: (n, 16) or (n, 23).
     """
 
     labels: np.ndarray
@@ -88,7 +91,8 @@ def prepare_work_image(image: np.ndarray, config: SegmentationConfig) -> np.ndar
 def compute_superpixels(
     image: np.ndarray, config: SegmentationConfig
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Superpixel labels (h, w) int32 and features (n, 16) of an RGB frame (H, W, 3) uint8."""
+    """Superpixel labels (h, w) int32 and features (n, 16) of an RGB frame (H, W, 3) uint8;
+    (n, 23) with ``config.frame_relative_features`` (:func:`frame_relative` appended)."""
     work = prepare_work_image(image, config)
     labels = slic_superpixels(
         work,
@@ -98,7 +102,25 @@ def compute_superpixels(
         ruler=config.slic_ruler,
         min_element_size_pct=config.min_element_size_pct,
     )
-    return labels, superpixel_features(work, labels)
+    feats = superpixel_features(work, labels)
+    if config.frame_relative_features:
+        feats = np.hstack([feats, frame_relative(feats)])
+    return labels, feats
+
+
+#: the leading columns of the 16-D feature that get a frame-relative copy: HSV mean and
+#: spread (6) and the mean gradient magnitude (1); the orientation histogram is normalised
+FRAME_RELATIVE_COLUMNS = 7
+
+
+def frame_relative(features: np.ndarray) -> np.ndarray:
+    """(n, 7) colour moments and gradient magnitude of each superpixel minus their median
+    over the frame's superpixels; ``features`` (n, 16) from :func:`superpixel_features`."""
+    if features.ndim != 2 or features.shape[1] < FRAME_RELATIVE_COLUMNS or not len(features):
+        raise InputError(f"frame_relative needs (n ≥ 1, 16) superpixel features, got "
+                         f"{features.shape}")
+    head = features[:, :FRAME_RELATIVE_COLUMNS]
+    return head - np.median(head, axis=0)
 
 
 def superpixel_majority_labels(
@@ -142,7 +164,8 @@ def superpixel_majority_labels(
 def training_samples(
     pairs: Iterable[tuple[np.ndarray, np.ndarray]], config: SegmentationConfig
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Features (N, 16) and classes (N,) from (image RGB (H, W, 3) uint8, mask (H, W)) pairs."""
+    """Features (N, 16 or 23) and classes (N,) from (image RGB (H, W, 3) uint8, mask (H, W))
+    pairs."""
     xs, ys = [], []
     for image, mask in pairs:
         check_image(image, "training image")
