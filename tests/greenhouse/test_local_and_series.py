@@ -190,3 +190,53 @@ def test_real_lettuce_grows(dataset):
     long = [t for t in table.tracks if len(t.t_s) >= 4]
     assert len(long) >= 25
     assert np.mean([t.rate_m_per_day > 0 for t in long]) > 0.7
+
+
+def _discs(shape, discs):
+    v, u = np.mgrid[0 : shape[0], 0 : shape[1]]
+    m = np.zeros(shape, bool)
+    for cu, cv, r in discs:
+        m |= np.hypot(u - cu, v - cv) < r
+    return m
+
+
+def test_fragments_join_their_plant_and_far_ones_stay():
+    plant = _discs((100, 160), [(40, 50, 20), (64, 50, 3), (130, 50, 3), (100, 20, 15)])
+    fp = np.full(plant.shape, 1e-4)
+    cfg = PotConfig(min_area_m2=0.0, max_single_area_m2=1.0)
+    _, n_plain = label_plants(plant, fp, cfg)
+    merged, n = label_plants(plant, fp, cfg.replace(fragment_area_ratio=0.3), None, 0.0, 3.0)
+    assert n_plain == 4 and n == 3
+    assert merged[50, 64] == merged[50, 40]  # the 2-px-away fragment is the big plant's
+    assert merged[50, 130] not in (0, merged[50, 40])  # 27 px away: stays itself
+
+
+def test_split_by_plant_size_keeps_lobes_and_splits_neighbours():
+    # a lobed plant (3 overlapping discs), two touching plants, isolated plants of the same size
+    lobed = [(40, 40, 14), (64, 40, 14), (52, 61, 14)]
+    pair = [(120, 45, 22), (162, 45, 22)]
+    alone = [(40, 120, 22), (110, 120, 22), (180, 120, 22)]
+    plant = _discs((160, 220), lobed + pair + alone)
+    fp = np.full(plant.shape, 1e-4)
+    cfg = PotConfig(min_area_m2=0.0, max_single_area_m2=0.2)
+    lab_fixed, _ = label_plants(plant, fp, cfg, split_px=(8.0, 6.0))
+    lab_rel, n_rel = label_plants(plant, fp, cfg.replace(split_plant_ratio=0.6),
+                                  split_px=(8.0, 6.0))
+    assert len({lab_fixed[40, 40], lab_fixed[40, 58], lab_fixed[55, 49]}) > 1  # over-split
+    assert len({lab_rel[40, 40], lab_rel[40, 58], lab_rel[55, 49]}) == 1
+    assert lab_rel[45, 120] != lab_rel[45, 162]
+    assert n_rel == 6
+
+
+def test_plants_cut_by_the_frame_edge_are_flagged():
+    cam = d435(320, 240)
+    top_depth_m = 0.8 - 0.09 - 0.12  # camera height − pot − plant
+    half_u = top_depth_m * (cam.width / 2) / cam.fx  # half the field of view there, m
+    r = render_bench([Pot(-0.1, 0.0, 0.12), Pot(0.1, 0.0, 0.12), Pot(half_u + 0.01, 0.0, 0.12)],
+                     noise=False, seed=7, intrinsics=cam)
+    res = process(r.frame)
+    assert res.ok and len(res.plants) == 3
+    flags = sorted((p.top_u_px, p.touches_border) for p in res.plants)
+    assert [f for _, f in flags] == [False, False, True]  # only the right one is cut
+    top = process(r.frame, config=GreenhouseConfig(image_roi_ratio=(0.0, 0.0, 0.4, 1.0)))
+    assert [p.touches_border for p in top.plants] == [True]  # cut by the ROI's right edge

@@ -65,3 +65,29 @@ def test_robust_field_of_a_flat_top_and_empty_mask():
     assert np.nanmax(f.mean_m) == pytest.approx(0.1) and f.count[4, 4] == 25
     empty = robust_field(h, np.zeros((9, 9), bool), HeightConfig())
     assert np.isnan(empty.mean_m).all()
+
+
+def test_correlation_length_and_effective_samples():
+    from scipy.ndimage import gaussian_filter
+
+    from cropsight.greenhouse.height import (
+        correlation_area_px2,
+        effective_sample_count,
+        measure_correlation_px,
+    )
+
+    rng = np.random.default_rng(0)
+    sigma = 0.01
+    iid = (rng.normal(0.0, sigma, (240, 320))).astype(np.float32)
+    bench = np.ones(iid.shape, bool)
+    assert measure_correlation_px(iid, bench, sigma, 20.0) == 0.0
+    ell = 3.0  # Gaussian-filtered white noise: ρ(r) = exp(−r²/4s²), so ℓ = √2·s
+    raw = gaussian_filter(rng.normal(0.0, 1.0, (480, 640)), ell / np.sqrt(2.0))
+    corr = (raw / raw.std() * sigma).astype(np.float32)
+    assert measure_correlation_px(corr, np.ones(corr.shape, bool), sigma, 20.0) == (
+        pytest.approx(ell, rel=0.1))
+    assert np.isnan(measure_correlation_px(iid, np.zeros(iid.shape, bool), sigma, 20.0))
+    assert correlation_area_px2(0.0) == 1.0
+    assert effective_sample_count(25, 0.0) == 25.0
+    assert effective_sample_count(1000, ell) == pytest.approx(1000 / (2 * np.pi * 9.0))
+    assert effective_sample_count(25, 10.0) == 1.0  # window smaller than one correlation area

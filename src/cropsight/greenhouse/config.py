@@ -168,6 +168,18 @@ class HeightConfig(StageConfig):
     depth_noise_per_m: float = Field(
         0.004, ge=0.0, description="depth σ = c·z², c in 1/m (D435-like: 0.004 → 2.6 mm at 0.8 m)"
     )
+    depth_correlation_px: float | None = Field(
+        None,
+        ge=0.0,
+        description="correlation length ℓ of the depth noise at the working resolution, px "
+        "(Gaussian ρ(r) = exp(−r²/2ℓ²); a window of A px holds A / 2πℓ² independent "
+        "samples); None = measured per frame from the semivariogram of the bench residuals "
+        "with the sill c·z² (stereo matching windows correlate neighbours: PEESE D435 at "
+        "2 m ≈ 4 px); 0 = independent pixels",
+    )
+    correlation_max_px: float = Field(
+        20.0, gt=0.0, description="a measured correlation length is capped at this, px"
+    )
     levelling: bool = Field(
         True,
         description="heights along the bench normal (004_ §3.5); False: along the optical axis "
@@ -212,6 +224,29 @@ class PotConfig(StageConfig):
     cell_count_stride_px: int = Field(
         4, ge=1, description="pixels per group cell counted on every n-th row and column, px"
     )
+    split_plant_ratio: float | None = Field(
+        None,
+        gt=0.0,
+        description="watershed seeds at least this share of the frame's typical plant "
+        "diameter apart (median equivalent diameter of the unsplit single-plant clusters), "
+        "so lobes of one big plant stay one; None = split_min_distance_m only",
+    )
+    fragment_area_ratio: float = Field(
+        0.0,
+        ge=0.0,
+        le=1.0,
+        description="a cluster smaller than this share of the frame's median single-plant "
+        "area is a fragment, merged into the nearest cluster within merge_gap_m (0 = off)",
+    )
+    merge_gap_m: float = Field(
+        0.03, ge=0.0, description="a fragment joins a cluster at most this far away, m"
+    )
+    border_margin_px: int = Field(
+        2,
+        ge=0,
+        description="a cluster within this of the image edge (or the image ROI's edge) is "
+        "cut by it: touches_border, excluded from growth rates and stress flags, px",
+    )
 
 
 class GrowthConfig(StageConfig):
@@ -229,7 +264,31 @@ class GrowthConfig(StageConfig):
     max_match_distance_px: float = Field(
         30.0, gt=0.0, description="'image' matching: a plant keeps its identity within this, px"
     )
+    register_shift: bool = Field(
+        True,
+        description="before matching, shift the new positions by the global translation "
+        "(camera or bench moved) that brings most of them within half the gate of a track",
+    )
+    max_shift_m: float = Field(
+        0.15, ge=0.0, description="'ground' registration: largest shift searched, m"
+    )
+    max_shift_px: float = Field(
+        60.0, ge=0.0, description="'image' registration: largest shift searched, px"
+    )
+    min_area_ratio: float = Field(
+        0.4,
+        ge=0.0,
+        le=1.0,
+        description="a match is refused when the canopy area shrank below this share of the "
+        "track's last area (a fragment or a neighbour, not the same plant)",
+    )
     neighbours_count: int = Field(6, ge=1, description="pots compared with for the stress flag")
+    stress_sigmas: float = Field(
+        2.0,
+        ge=0.0,
+        description="flag only when the deficit below the neighbours' median rate exceeds "
+        "this many σ of the pot's rate (fit σ scaled by its residual scatter)",
+    )
     stress_ratio: float = Field(
         0.5,
         ge=0.0,

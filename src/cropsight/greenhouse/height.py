@@ -23,12 +23,86 @@ __all__ = [
     "local_ground",
     "highest_flat_level",
     "support_levels",
+    "correlation_area_px2",
+    "effective_sample_count",
+    "measure_correlation_px",
 ]
+
+#: semivariogram lags (px) the correlation length is read at
+_CORRELATION_LAGS_PX = (1, 2, 3)
+#: bench residuals farther than this many σ from the plane are structure, not noise
+_RESIDUAL_SIGMAS = 3.0
+#: the semivariogram is taken on every n-th row and column
+_CORRELATION_STRIDE_PX = 2
+#: fewest residual pairs per lag for a measured correlation length
+_MIN_PAIRS_COUNT = 200
+#: a correlation below this at a lag is sampling noise: independent pixels at that lag
+_MIN_CORRELATION_RATIO = 0.05
+
+
+def _clipped_variance_ratio(k_sigmas: float) -> float:
+    """Variance of a unit normal clipped to ±k (truncated), over 1."""
+    import math
+
+    phi = math.exp(-0.5 * k_sigmas**2) / math.sqrt(2.0 * math.pi)
+    return 1.0 - 2.0 * k_sigmas * phi / math.erf(k_sigmas / math.sqrt(2.0))
 
 
 def depth_sigma_m(depth_m: np.ndarray | float, noise_per_m: float) -> np.ndarray | float:
     """Depth σ (m) of a stereo depth camera at z-depth ``depth_m``: c·z² (D435-like)."""
     return noise_per_m * np.square(depth_m)
+
+
+def correlation_area_px2(correlation_px: float) -> float:
+    """Area (px²) that holds one independent depth sample: 2πℓ² for a Gaussian correlation
+    ρ(r) = exp(−r²/2ℓ²) (the variance of a mean over A ≫ ℓ² px is σ²·2πℓ²/A), at least 1."""
+    return max(1.0, 2.0 * np.pi * correlation_px**2)
+
+
+def effective_sample_count(pixels_count: float, correlation_px: float) -> float:
+    """Independent samples among ``pixels_count`` correlated depth pixels (ℓ px): the window
+    area over the correlation area, between 1 and the pixel count."""
+    n = max(float(pixels_count), 1.0)
+    return max(1.0, n / correlation_area_px2(correlation_px))
+
+
+def measure_correlation_px(
+    height_m: np.ndarray, bench: np.ndarray, sigma_m: float, max_px: float
+) -> float:
+    """Correlation length ℓ (px) of the depth noise from the bench residuals: the
+    semivariogram γ(h) = ½·E[(r(x+h) − r(x))²] of the heights above the fitted plane along
+    rows and columns at lags h = 1, 2, 3 px, with the sill σ² of the sensor model:
+    ρ(h) = 1 − γ(h)/σ², ℓ(h) = h / √(−2 ln ρ(h)) (Gaussian correlation); the median over
+    the lags, capped at ``max_px``. ``bench`` (H, W) bool: non-plant pixels on the plane
+    (residuals beyond 3σ are structure and dropped; the sill is lowered by the variance
+    that clip removes). 0 for independent pixels (ρ < 0.05 at every lag); NaN when too
+    few residual pairs."""
+    if sigma_m <= 0.0:
+        return 0.0
+    s = _CORRELATION_STRIDE_PX
+    with np.errstate(invalid="ignore"):
+        ok = bench & (np.abs(height_m) < _RESIDUAL_SIGMAS * sigma_m)
+    ells = []
+    for h in _CORRELATION_LAGS_PX:
+        sq, n = 0.0, 0
+        for a, b, ma, mb in (
+            (height_m[::s, h:], height_m[::s, :-h], ok[::s, h:], ok[::s, :-h]),
+            (height_m[h:, ::s], height_m[:-h, ::s], ok[h:, ::s], ok[:-h, ::s]),
+        ):
+            both = ma & mb
+            d = (a[both] - b[both]).astype(np.float64)
+            sq += float(d @ d)
+            n += d.size
+        if n < _MIN_PAIRS_COUNT:
+            return float("nan")
+        rho = 1.0 - 0.5 * sq / n / (sigma_m**2 * _clipped_variance_ratio(_RESIDUAL_SIGMAS))
+        if rho < _MIN_CORRELATION_RATIO:
+            ells.append(0.0)
+        elif rho >= 1.0:
+            ells.append(max_px)
+        else:
+            ells.append(min(max_px, h / np.sqrt(-2.0 * np.log(rho))))
+    return float(np.median(ells))
 
 
 def height_above_bench(
@@ -197,12 +271,16 @@ def quadratic_peak(
     u: int,
     half_px: int,
     sigma_m: float,
+    correlation_px: float = 0.0,
 ) -> tuple[float, float, int]:
     """Peak of the least-squares quadric h = a + b·du + c·dv + d·du² + e·dv² + f·du·dv fitted
     to the heights of pixels labelled ``label`` in the (2·half_px + 1)² window at (v, u); the
     peak is taken within the
     window (the quadric's maximum clipped to it), so a smooth top is not cut down by
     neighbourhood averaging. Returns (peak m, σ m from ``sigma_m`` per point, points used);
+    the least-squares variance of independent points is scaled by n / n_eff for depth noise
+    correlated over ``correlation_px`` (:func:`effective_sample_count`), at most one
+    point's σ² (unless the independent variance is already above it);
     NaN when fewer than 6 usable points or the fit is degenerate."""
     hgt, wid = height_m.shape
     v0, v1 = max(v - half_px, 0), min(v + half_px + 1, hgt)
@@ -230,7 +308,11 @@ def quadratic_peak(
         cov = np.linalg.inv(A.T @ A)
     except np.linalg.LinAlgError:
         return float("nan"), float("nan"), n
-    return float(x @ coef), float(sigma_m * np.sqrt(max(x @ cov @ x, 0.0))), n
+    xcx = max(float(x @ cov @ x), 0.0)
+    # correlated noise: n / n_eff times the independent variance, up to one pixel's σ²
+    # (a fully correlated window shifts the whole quadric by one common error)
+    var = max(xcx, min(1.0, xcx * n / effective_sample_count(n, correlation_px)))
+    return float(x @ coef), float(sigma_m * np.sqrt(var)), n
 
 
 #: parameters of the quadric fitted around a top

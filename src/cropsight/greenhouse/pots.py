@@ -10,10 +10,23 @@ import numpy as np
 from scipy import ndimage
 
 from cropsight.greenhouse.config import HeightConfig, PotConfig
-from cropsight.greenhouse.height import RobustField, depth_sigma_m, quadratic_peak
+from cropsight.greenhouse.height import (
+    RobustField,
+    depth_sigma_m,
+    effective_sample_count,
+    quadratic_peak,
+)
 from cropsight.greenhouse.result import PlantMeasurement
 
-__all__ = ["label_plants", "measure_plants", "group_height", "ground_cells", "GroundCells"]
+__all__ = [
+    "label_plants",
+    "measure_plants",
+    "group_height",
+    "ground_cells",
+    "GroundCells",
+    "merge_fragments",
+    "typical_plant_diameter_px",
+]
 
 _CONNECTIVITY = 8
 
@@ -24,14 +37,18 @@ def label_plants(
     config: PotConfig,
     split_px: tuple[float, float] | None = None,
     join_px: float = 0.0,
+    merge_gap_px: float = 0.0,
 ) -> tuple[np.ndarray, int]:
     """Connected plant clusters (8-connected) with at least ``min_area_m2`` of canopy.
 
     ``footprint_m2`` (H, W) area each pixel covers at its depth; ``split_px`` (seed spacing,
-    seed depth) in pixels splits touching plants (:func:`split_touching`); ``join_px``:
+    seed depth) in pixels splits touching plants (:func:`split_touching`; seeds at least
+    ``split_plant_ratio`` of the typical plant diameter apart when set); ``join_px``:
     pixels parted by gaps up to this wide (px) belong to one cluster (connectivity of the
-    mask dilated by half the gap; labels stay on the plant pixels). Returns
-    (labels (H, W) int32 with 0 = none and clusters numbered 1..n by size, n).
+    mask dilated by half the gap; labels stay on the plant pixels); fragments below
+    ``fragment_area_ratio`` of the median plant area join the nearest cluster within
+    ``merge_gap_px`` (:func:`merge_fragments`). Returns (labels (H, W) int32 with 0 = none
+    and clusters numbered 1..n by size, n).
     """
     grown = plant.view(np.uint8)
     half = int(round(join_px / 2.0))
@@ -42,15 +59,79 @@ def label_plants(
         lab[~plant] = 0
     if n <= 1:
         return np.zeros(plant.shape, np.int32), 0
+    weights = np.where(plant, footprint_m2, 0.0).ravel()
     if split_px is not None:
-        lab, n = split_touching(plant, lab, n, *split_px)
-    area = np.bincount(lab.ravel(), weights=np.where(plant, footprint_m2, 0.0).ravel(), minlength=n)
+        spacing, depth = split_px
+        if config.split_plant_ratio is not None:
+            d_px = typical_plant_diameter_px(lab, n, weights, config)
+            if np.isfinite(d_px):
+                spacing = max(spacing, config.split_plant_ratio * d_px)
+        lab, n = split_touching(plant, lab, n, spacing, depth)
+    area = np.bincount(lab.ravel(), weights=weights, minlength=n)
     area[0] = 0.0
+    if config.fragment_area_ratio > 0.0:
+        lab, area = merge_fragments(lab, area, config, merge_gap_px)
     keep = np.flatnonzero(area >= max(config.min_area_m2, np.finfo(float).tiny))
     order = keep[np.argsort(-area[keep], kind="stable")]
     remap = np.zeros(n, np.int32)
     remap[order] = np.arange(1, order.size + 1, dtype=np.int32)
     return remap[lab], int(order.size)
+
+
+def _single_plant_areas(area_m2: np.ndarray, config: PotConfig) -> np.ndarray:
+    """Areas (m²) of the clusters 1.. that look like one plant (min_area..max_single)."""
+    a = area_m2[1:]
+    return a[(a >= config.min_area_m2) & (a <= config.max_single_area_m2) & (a > 0)]
+
+
+def typical_plant_diameter_px(
+    labels: np.ndarray, n: int, footprint_m2: np.ndarray, config: PotConfig
+) -> float:
+    """Equivalent diameter (px) of the median single-plant cluster of ``labels`` (n labels
+    incl. 0; ``footprint_m2`` (H·W,) per-pixel area, 0 off the plant); NaN when none."""
+    count = np.bincount(labels.ravel(), minlength=n).astype(float)
+    area = np.bincount(labels.ravel(), weights=footprint_m2, minlength=n)
+    single = (area >= config.min_area_m2) & (area <= config.max_single_area_m2) & (count > 0)
+    single[0] = False
+    if not single.any():
+        return float("nan")
+    return float(2.0 * np.sqrt(np.median(count[single]) / np.pi))
+
+
+def merge_fragments(
+    labels: np.ndarray, area_m2: np.ndarray, config: PotConfig, merge_gap_px: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Join each fragment (area below ``fragment_area_ratio`` × the median single-plant
+    area) to the nearest other cluster when the gap between them is at most
+    ``merge_gap_px``; ``area_m2`` (n,) per label (entry 0 ignored). Returns the new
+    (labels, areas); fragments with nothing near stay themselves."""
+    singles = _single_plant_areas(area_m2, config)
+    if singles.size == 0:
+        return labels, area_m2
+    small = area_m2 < config.fragment_area_ratio * float(np.median(singles))
+    small[0] = False
+    if not small.any() or small[1:].all():
+        return labels, area_m2
+    big = (labels > 0) & ~small[labels]
+    # nearest big-cluster pixel of every pixel (its index), and the distance to it
+    dist, nearest = cv2.distanceTransformWithLabels(
+        (~big).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5, labelType=cv2.DIST_LABEL_PIXEL
+    )
+    owner = np.zeros(int(nearest.max()) + 1, np.int32)
+    owner[nearest[big]] = labels[big]
+    frag = small[labels]
+    f_lab, f_dist, f_owner = labels[frag], dist[frag], owner[nearest[frag]]
+    order = np.lexsort((f_dist, f_lab))  # per fragment, its closest pixel first
+    f_lab, f_dist, f_owner = f_lab[order], f_dist[order], f_owner[order]
+    first = np.flatnonzero(np.r_[True, f_lab[1:] != f_lab[:-1]])
+    remap = np.arange(area_m2.size, dtype=np.int32)
+    # a gap of g px between pixels is a distance of g + 1
+    join = f_dist[first] <= merge_gap_px + 1.0
+    remap[f_lab[first][join]] = f_owner[first][join]
+    merged = remap[labels]
+    area = np.bincount(remap, weights=area_m2, minlength=area_m2.size)
+    area[0] = 0.0
+    return merged, area
 
 
 def split_touching(
@@ -172,16 +253,23 @@ def measure_plants(
     height_config: HeightConfig,
     pot_config: PotConfig,
     cells_hint: GroundCells | None = None,
+    correlation_px: float = 0.0,
+    border_box_px: tuple[int, int, int, int] | None = None,
 ) -> list[PlantMeasurement]:
     """One :class:`PlantMeasurement` per cluster 1..n: one ``find_objects`` pass, then each
     cluster's reductions on its bounding box only. ``reference_m`` one level (m above the
     bench) or (n,) per cluster. ``scale_px`` maps working pixels to input
-    pixels; ``cells_hint`` reuses the frame's :func:`ground_cells`."""
+    pixels; ``cells_hint`` reuses the frame's :func:`ground_cells`; ``correlation_px`` the
+    depth-noise correlation length (working px) the robust σ counts independent samples
+    with; ``border_box_px`` (v0, u0, v1, u1) the rectangle clusters were found in (default
+    the image): a cluster within ``border_margin_px`` of its edge ``touches_border``."""
     if n == 0:
         return []
     c = height_config.depth_noise_per_m
     cells = cells_hint
     refs = np.broadcast_to(np.asarray(reference_m, float), (n,))
+    bv0, bu0, bv1, bu1 = border_box_px or (0, 0, *labels.shape)
+    margin = pot_config.border_margin_px
     out = []
     for k, sl in enumerate(ndimage.find_objects(labels, n)):  # one entry per cluster
         if sl is None:
@@ -204,13 +292,13 @@ def measure_plants(
             pv, pu = pv + v0, pu + u0
             sig_z = float(depth_sigma_m(float(depth_m[pv, pu]), c))
             peak, peak_sigma, _ = quadratic_peak(
-                height_m, labels, k + 1, pv, pu, robust.window_px // 2, sig_z
+                height_m, labels, k + 1, pv, pu, robust.window_px // 2, sig_z, correlation_px
             )
             if np.isfinite(peak):
                 h_rob, rob_sigma = peak - ref, float(np.hypot(peak_sigma, plane_sigma_m))
             else:  # too few points for the quadric: the neighbourhood mean
-                n_win = max(float(robust.count[pv, pu]), 1.0)
-                rob_sigma = float(np.hypot(sig_z / np.sqrt(n_win), plane_sigma_m))
+                n_eff = effective_sample_count(float(robust.count[pv, pu]), correlation_px)
+                rob_sigma = float(np.hypot(sig_z / np.sqrt(n_eff), plane_sigma_m))
                 h_rob = rob - ref
         else:  # cluster thinner than the neighbourhood: fall back to the raw maximum
             pv, pu = rv, ru
@@ -246,6 +334,10 @@ def measure_plants(
                 u_px=float((np.mean(vu[1]) + u0) * scale_px),
                 v_px=float((np.mean(vu[0]) + v0) * scale_px),
                 reference_m=ref,
+                touches_border=bool(
+                    sl[0].start <= bv0 + margin or sl[1].start <= bu0 + margin
+                    or sl[0].stop >= bv1 - margin or sl[1].stop >= bu1 - margin
+                ),
             )
         )
     return out

@@ -31,6 +31,7 @@ from cropsight.greenhouse.height import (
     height_above_bench,
     local_ground,
     local_references,
+    measure_correlation_px,
     reference_level,
     robust_field,
     support_levels,
@@ -99,8 +100,11 @@ def plane_sample(cloud: Cloud, sample_count: int) -> Cloud:
                  np.ascontiguousarray(cloud.valid[::s, ::s]), cloud.frame)
 
 
-def _image_roi_mask(shape: tuple[int, int], roi: tuple[float, float, float, float]) -> np.ndarray:
-    """(H, W) bool: inside the (u0, v0, u1, v1) image rectangle given as fractions."""
+def _image_roi_box(
+    shape: tuple[int, int], roi: tuple[float, float, float, float]
+) -> tuple[int, int, int, int]:
+    """(v0, u0, v1, u1) pixel bounds (end exclusive) of the (u0, v0, u1, v1) image rectangle
+    given as fractions of an (H, W) image."""
     u0, v0, u1, v1 = roi
     if not (0.0 <= u0 < u1 <= 1.0 and 0.0 <= v0 < v1 <= 1.0):
         raise InputError(
@@ -108,8 +112,14 @@ def _image_roi_mask(shape: tuple[int, int], roi: tuple[float, float, float, floa
             f"got {roi}"
         )
     h, w = shape
+    return int(round(v0 * h)), int(round(u0 * w)), int(round(v1 * h)), int(round(u1 * w))
+
+
+def _image_roi_mask(shape: tuple[int, int], roi: tuple[float, float, float, float]) -> np.ndarray:
+    """(H, W) bool: inside the (u0, v0, u1, v1) image rectangle given as fractions."""
+    v0, u0, v1, u1 = _image_roi_box(shape, roi)
     m = np.zeros(shape, bool)
-    m[int(round(v0 * h)) : int(round(v1 * h)), int(round(u0 * w)) : int(round(u1 * w))] = True
+    m[v0:v1, u0:u1] = True
     return m
 
 
@@ -359,7 +369,8 @@ def _process(frame: Frame, state: GreenhouseState, config: GreenhouseConfig) -> 
         if pc.split_touching
         else None
     )
-    labels, n = label_plants(plant, footprint, pc, split, pc.join_gap_m * px_per_m)
+    labels, n = label_plants(plant, footprint, pc, split, pc.join_gap_m * px_per_m,
+                             pc.merge_gap_m * px_per_m)
     if n == 0:
         return _fail(
             frame,
@@ -395,6 +406,16 @@ def _process(frame: Frame, state: GreenhouseState, config: GreenhouseConfig) -> 
         refs = np.where(np.isfinite(refs), refs, 0.0)
         ref_m = float(np.median(refs))
         common["reference_height_m"] = ref_m
+    corr_px = hc.depth_correlation_px
+    if corr_px is None:  # from the bench residuals, sill = the sensor model at the bench
+        sigma_bench = hc.depth_noise_per_m * bench_z**2
+        corr_px = measure_correlation_px(height, cloud.valid & ~candidates, sigma_bench,
+                                         hc.correlation_max_px)
+        if not np.isfinite(corr_px):
+            corr_px = 0.0
+            notes = notes + ("too little bare bench to measure the depth-noise correlation: "
+                             "pixels taken as independent",)
+    common["depth_correlation_px"] = float(corr_px)
     robust = robust_field(height, plant, hc)
     cells = ground_cells(cloud.valid, xy, config.pots.group_cell_m,
                          config.pots.cell_count_stride_px)
@@ -413,10 +434,12 @@ def _process(frame: Frame, state: GreenhouseState, config: GreenhouseConfig) -> 
         hc,
         config.pots,
         cells,
+        corr_px,
+        _image_roi_box(plant.shape, config.image_roi_ratio),
     )
     if k > 1 and hc.refine_full_resolution:
         plants = refine_tops(plants, labels, k, depth_in, cam_in, T, (low, seg.max_height_m),
-                             plane_sigma, hc)
+                             plane_sigma, hc, corr_px)
     g, g_n, maxima = group_height(robust, cloud.valid, xy, plant, config.pots, cells)
     g_sigma = float("nan")
     if g_n:

@@ -13,7 +13,7 @@ from scipy import ndimage
 
 from cropsight.camera.intrinsics import Intrinsics
 from cropsight.greenhouse.config import HeightConfig
-from cropsight.greenhouse.height import depth_sigma_m, quadratic_peak
+from cropsight.greenhouse.height import depth_sigma_m, effective_sample_count, quadratic_peak
 from cropsight.greenhouse.result import PlantMeasurement
 
 __all__ = ["refine_tops"]
@@ -29,13 +29,16 @@ def refine_tops(
     band_m: tuple[float, float],
     plane_sigma_m: float,
     config: HeightConfig,
+    correlation_px: float = 0.0,
 ) -> list[PlantMeasurement]:
     """Each plant's heights and top pixel from the input-resolution ``depth_m`` (H, W) m.
 
     ``labels`` (h, w) int32 clusters at the working resolution (input pixel j·``factor`` ↔
     working pixel j); a full-resolution pixel belongs to plant i when its working pixel
     does and its height above the plant's reference lies in ``band_m`` (low, high) m. The
-    robust window is ``robust_window_px``·factor pixels (the same size in metres).
+    robust window is ``robust_window_px``·factor pixels (the same size in metres);
+    ``correlation_px`` the depth-noise correlation length at the working resolution
+    (``factor`` times that at the input's).
     """
     if factor <= 1 or not plants:
         return plants
@@ -82,13 +85,13 @@ def refine_tops(
             sig_z = float(depth_sigma_m(float(z[pv, pu]), c))
             hq = np.where(ok, h, np.float32(np.nan))
             peak, peak_sigma, _ = quadratic_peak(hq, ok.view(np.uint8), 1, pv, pu, win // 2,
-                                                 sig_z)
+                                                 sig_z, correlation_px * factor)
             if np.isfinite(peak):
                 rob, rob_sigma = peak, float(np.hypot(peak_sigma, plane_sigma_m))
             else:
                 rob = float(mean[pv, pu])
-                rob_sigma = float(np.hypot(sig_z / np.sqrt(max(count[pv, pu], 1.0)),
-                                           plane_sigma_m))
+                n_eff = effective_sample_count(float(count[pv, pu]), correlation_px * factor)
+                rob_sigma = float(np.hypot(sig_z / np.sqrt(n_eff), plane_sigma_m))
         else:  # thinner than the window: the raw maximum
             pv, pu, rob, rob_sigma = rv, ru, raw, raw_sigma
         out.append(dataclasses.replace(

@@ -24,7 +24,9 @@ class PlantMeasurement:
     in the input image; ``area_m2`` canopy area seen from above; ``is_group`` larger than
     one plant; ``group_height_m`` mean of the highest points of its cells (004_ §1.2);
     ``u_px``/``v_px`` centroid in the input image; ``reference_m`` the level its height is
-    measured from, above the bench plane (its own ring for reference 'local').
+    measured from, above the bench plane (its own ring for reference 'local');
+    ``touches_border`` the cluster reaches the image edge (or the image ROI's edge), so the
+    plant is probably cut: reported, but left out of growth rates and stress flags.
     """
 
     id: int
@@ -44,6 +46,7 @@ class PlantMeasurement:
     u_px: float = float("nan")
     v_px: float = float("nan")
     reference_m: float = float("nan")
+    touches_border: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,8 +59,9 @@ class GreenhouseResult(FrameResult):
     and the optical axis; ``levelled`` whether heights run along the bench normal;
     ``up`` which up was used ('fitted bench normal' or 'calibration'); ``segmentation``
     'colour' or 'depth_only'; ``notes`` assumptions (e.g. intrinsics assumed); ``decimation_count``
-    working-resolution factor. Debug arrays (``plant_mask``, ``height_map_m`` at the working
-    resolution) stay out of ``to_dict``.
+    working-resolution factor; ``depth_correlation_px`` the depth-noise correlation length
+    used for the σ (working px, measured or configured). Debug arrays (``plant_mask``,
+    ``height_map_m`` at the working resolution) stay out of ``to_dict``.
     """
 
     plants: tuple[PlantMeasurement, ...] = ()
@@ -73,6 +77,7 @@ class GreenhouseResult(FrameResult):
     segmentation: str = ""
     hue_band_ratio: tuple[float, float] = (float("nan"), float("nan"))
     decimation_count: int = 1
+    depth_correlation_px: float = float("nan")
     notes: tuple[str, ...] = ()
     T_ground_camera: np.ndarray | None = dataclasses.field(default=None, metadata={"debug": True})
     plant_mask: np.ndarray | None = dataclasses.field(default=None, metadata={"debug": True})
