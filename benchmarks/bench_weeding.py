@@ -70,7 +70,7 @@ COLOUR_SCENES = 3
 
 # --- 1. synthetic beds ------------------------------------------------------------------
 def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
-              default_model: bool = False) -> None:
+              default_model: bool = False, stem_from: str | None = None) -> None:
     from cropsight.synth.weeding import WeedingSceneConfig, render_weeding
 
     for crop in crops:
@@ -79,6 +79,9 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
         if default_model:  # the shipped classifier (canopy features, seeds 920 000+)
             base = WeedingConfig()
             clf = default_classifier(crop)
+            if stem_from is not None:
+                base = base.replace(extraction=base.extraction.replace(
+                    stem_from=stem_from).model_dump())
             print(f"\n[{crop}] shipped default classifier: {clf.trained_on}")
         else:
             base = WeedingConfig(extract_leaves=True)
@@ -345,6 +348,8 @@ def main() -> None:
                     help="PEESE: also write small overlay PNGs there (e.g. docs)")
     ap.add_argument("--default-model", action="store_true",
                     help="synthetic beds: classify with the shipped default model")
+    ap.add_argument("--stem-from", default=None,
+                    help="synthetic beds with --default-model: override extraction.stem_from")
     a = ap.parse_args()
     skip = set(a.skip.split(","))
     if "speed" not in skip:
@@ -354,7 +359,8 @@ def main() -> None:
     if "peese" not in skip:
         peese(a.out, a.docs)
     if "synth" not in skip:
-        synthetic(a.scenes_per_cell, a.train_scenes, a.crops.split(","), a.default_model)
+        synthetic(a.scenes_per_cell, a.train_scenes, a.crops.split(","), a.default_model,
+                  a.stem_from)
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ from cropsight.cloud import Cloud, fit_ground
 from cropsight.errors import InputError
 from cropsight.weeding.config import ToolConfig
 from cropsight.weeding.stems import (
+    canopy_top_stems,
     footprint_stems,
     ground_to_tool,
     irls_centre,
@@ -111,3 +112,51 @@ def test_footprint_stems_degenerate_and_bad():
     with pytest.raises(InputError, match="successful"):
         footprint_stems(labels, cloud.xyz, cloud.valid, 1, fit_ground(Cloud.from_depth(
             np.full(CAMERA.shape, np.nan, np.float32), CAMERA)), CAMERA)
+
+
+def _lopsided_rosette():
+    """Flat soil 0.95 m below the camera; a crown (disc r = 30 mm, 0.1 m high) on the optical
+    axis over the stem and one long low leaf (20 mm high, 40-150 mm along +x) on one side."""
+    H = 0.95
+    rays = CAMERA.ray_grid()
+    depth = np.full(CAMERA.shape, H, np.float32)
+    leaf_z = H - 0.02
+    x_leaf = rays[..., 0] * leaf_z
+    y_leaf = rays[..., 1] * leaf_z
+    leaf = (x_leaf > 0.04) & (x_leaf < 0.15) & (np.abs(y_leaf) < 0.03)
+    depth[leaf] = leaf_z
+    crown_z = H - 0.1
+    crown = np.hypot(rays[..., 0] * crown_z, rays[..., 1] * crown_z) < 0.03
+    depth[crown] = crown_z
+    return depth, (leaf | crown).astype(np.int32), crown
+
+
+def test_canopy_top_stems_follow_the_crown_not_the_spread_of_low_leaves():
+    depth, labels, crown = _lopsided_rosette()
+    cloud = Cloud.from_depth(depth, CAMERA)
+    ground = fit_ground(cloud)
+    assert ground.ok
+    true_g = stems_to_ground(np.array([[CAMERA.cx, CAMERA.cy]]), CAMERA, ground)[0, :2]
+    share = crown.sum() / labels.sum()  # exactly the crown's points
+    top_g, top_px = canopy_top_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA,
+                                     float(share))
+    foot_g, _ = footprint_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA)
+    assert np.linalg.norm(top_g[0, :2] - true_g) * 1e3 < 1.0
+    assert np.linalg.norm(foot_g[0, :2] - true_g) * 1e3 > 20.0  # pulled toward the leaf
+    np.testing.assert_allclose(stems_to_ground(top_px, CAMERA, ground)[0, :2], top_g[0, :2],
+                               atol=1e-6)
+    all_g, _ = canopy_top_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA, 1.0)
+    np.testing.assert_allclose(all_g, foot_g, atol=1e-9)  # share 1 = the footprint centroid
+
+
+def test_canopy_top_stems_degenerate_and_bad():
+    depth, labels, _ = _lopsided_rosette()
+    cloud = Cloud.from_depth(depth, CAMERA)
+    ground = fit_ground(cloud)
+    g, uv = canopy_top_stems(labels, cloud.xyz, np.zeros_like(cloud.valid), 2, ground,
+                             CAMERA, 0.3)
+    assert np.isnan(g).all() and np.isnan(uv).all()  # no valid point (and an empty plant 2)
+    with pytest.raises(InputError, match="top_share"):
+        canopy_top_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA, 0.0)
+    with pytest.raises(InputError, match="same"):
+        canopy_top_stems(labels[:10], cloud.xyz, cloud.valid, 1, ground, CAMERA, 0.3)

@@ -48,6 +48,7 @@ from cropsight.weeding.result import Plant, WeedingResult, observation_records
 from cropsight.weeding.segmentation import Segmentation, segment_vegetation
 from cropsight.weeding.stems import (
     IrlsCentre,
+    canopy_top_stems,
     footprint_stems,
     ground_to_tool,
     irls_centre,
@@ -87,7 +88,8 @@ __all__ = [
     "draw_weeding_overlay", "DAT_BINS", "scene_colour_model", "scene_training_set",
     "VeinBranches", "ridge_strength", "vein_branches", "PrimaryVeins", "primary_veins",
     "leaf_axes",
-    "footprint_stems", "DEFAULT_CROPS", "default_classifier", "save_classifier",
+    "footprint_stems", "canopy_top_stems", "DEFAULT_CROPS", "default_classifier",
+    "save_classifier",
     "train_default_classifier", "plant_matrix", "labelled_training_set", "plant_label_image",
     "scene_feature_sets", "labelled_feature_sets", "two_layer_comparison",
 ]

@@ -168,13 +168,21 @@ class ExtractionConfig(StageConfig):
         1.0, gt=0,
         description="two candidates closer than this × the larger canopy radius are merged",
     )
-    stem_from: Literal["peak", "centroid", "footprint"] = Field(
-        "footprint",
+    stem_from: Literal["peak", "centroid", "footprint", "canopy_top"] = Field(
+        "canopy_top",
         description="stem at the wavelet peak (003_), at the image centroid of the pixels "
-        "assigned to that peak, or (footprint) at the centroid of those pixels' 3D points "
-        "dropped onto the ground plane: free of the parallax of a raised canopy rim, but "
-        "pulled toward the camera by self-occlusion of domed canopies (10 synthetic beds per "
-        "crop, scale bias 1: lettuce 12.8 vs 14.0 mm, broccoli 26.8 vs 31.3 mm for centroid)",
+        "assigned to that peak, (footprint) at the centroid of those pixels' 3D points "
+        "dropped onto the ground plane, or (canopy_top) at the footprint centroid of the "
+        "plant's highest top_share of points: a rosette's crown stands over its stem while "
+        "the long low outer leaves spread unevenly (10 synthetic beds per crop, crops not "
+        "cut by the view: lettuce 4.0 mm vs footprint 9.2, image centroid 11.2, wavelet "
+        "peak at the canopy scale 13.2; see benchmarks/bench_weeding.py stems)",
+    )
+    stem_top_share: float = Field(
+        0.3, gt=0, le=1,
+        description="canopy_top stems: share of each plant's points, highest above the "
+        "ground, whose footprint centroid is the stem (ratio; 0.15 / 0.3 / 0.5 gave lettuce "
+        "6.2 / 4.0 / 5.2 mm on 10 synthetic beds)",
     )
     view_edge_px: int = Field(
         3, ge=0, description="footprint stems: a plant with pixels within this of the image "

@@ -202,7 +202,8 @@ def extract_plants(
 
     A vegetation pixel joins the stem of its own component with the least distance / canopy
     radius, if that is within ``assign_radius_ratio``; the rest of each component becomes a
-    plant of its own, stem at its centroid. With ``stem_from="centroid"`` (or "footprint",
+    plant of its own, stem at its centroid. With ``stem_from="centroid"`` (or "footprint" /
+    "canopy_top",
     which the pipeline then replaces by the 3D footprint centroid) every stem is finally
     moved to the image centroid of its plant's pixels.
     """
@@ -293,7 +294,7 @@ def extract_plants(
     renumber[1:][alive] = np.arange(1, int(alive.sum()) + 1)
     labels = renumber[labels]
     all_stems = all_stems[alive]
-    if cfg.stem_from in ("centroid", "footprint") and all_stems.shape[0]:
+    if cfg.stem_from in ("centroid", "footprint", "canopy_top") and all_stems.shape[0]:
         rr, cc = np.nonzero(labels)
         ids = labels[rr, cc]
         n = np.bincount(ids, minlength=all_stems.shape[0] + 1)[1:]

@@ -19,7 +19,12 @@ from cropsight.weeding.extraction import above_ground_map, extract_plants
 from cropsight.weeding.preprocess import preprocess_depth, register_colour_to_depth
 from cropsight.weeding.result import Plant, WeedingResult
 from cropsight.weeding.segmentation import segment_vegetation
-from cropsight.weeding.stems import footprint_stems, ground_to_tool, stems_to_ground
+from cropsight.weeding.stems import (
+    canopy_top_stems,
+    footprint_stems,
+    ground_to_tool,
+    stems_to_ground,
+)
 
 __all__ = ["WeedingPipeline", "process_weeding", "merge_crop_pieces"]
 
@@ -172,8 +177,12 @@ class WeedingPipeline:
         np.maximum.at(hmax_all, plant_ids, plant_h)  # heights ≥ 0; no sort needed
         hmax = hmax_all[1:].astype(float)
         p_ground = stems_to_ground(stems_px, camera, ground)
-        if cfg.extraction.stem_from == "footprint":
-            foot_g, foot_px = footprint_stems(lab, cloud.xyz, cloud.valid, k, ground, camera)
+        if cfg.extraction.stem_from in ("footprint", "canopy_top"):
+            if cfg.extraction.stem_from == "footprint":
+                foot_g, foot_px = footprint_stems(lab, cloud.xyz, cloud.valid, k, ground, camera)
+            else:
+                foot_g, foot_px = canopy_top_stems(lab, cloud.xyz, cloud.valid, k, ground,
+                                                   camera, cfg.extraction.stem_top_share)
             # a plant cut by the edge of the view has a footprint centroid pulled inward;
             # its image centroid (whose parallax points outward) is the better estimate
             cut = np.zeros(k + 1, bool)

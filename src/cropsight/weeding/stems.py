@@ -19,6 +19,7 @@ from cropsight.weeding.config import StemRefineConfig, ToolConfig
 
 __all__ = [
     "footprint_stems",
+    "canopy_top_stems",
     "stems_to_ground",
     "ground_to_tool",
     "segment_weights",
@@ -71,6 +72,63 @@ def footprint_stems(
         uv = np.stack([camera.fx * pc[:, 0] / pc[:, 2] + camera.cx,
                        camera.fy * pc[:, 1] / pc[:, 2] + camera.cy], axis=1)
     return stems_g, uv
+
+
+def canopy_top_stems(
+    labels: np.ndarray, xyz_camera: np.ndarray, valid: np.ndarray, count: int,
+    ground: GroundFit, camera: Intrinsics, top_share: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Stems under the top of each plant: the footprint centroid of its highest points.
+
+    Args:
+        labels: (H, W) int32 plant k + 1 (0 = none); xyz_camera: (H, W, 3) float32 m;
+        valid: (H, W) bool; count: K plants; ground: a successful fit; camera: intrinsics;
+        top_share: share (0, 1] of each plant's points, highest above the plane, that count.
+
+    A rosette's youngest leaves stand highest and closest to the stem, so the crown of the
+    canopy sits over the stem while the long, low outer leaves (and the side the camera
+    cannot see) spread unevenly around it. Each kept point is dropped onto the plane and
+    weighted by its pixel's ground area (∝ z²) as in :func:`footprint_stems`; with
+    ``top_share = 1`` the two are the same. Returns (K, 3) ground-frame m (z = 0) and (K, 2)
+    pixels (u, v); NaN for a plant without a valid point.
+    """
+    if not 0 < top_share <= 1:
+        raise InputError(f"top_share must be in (0, 1], got {top_share}")
+    if not ground.ok or ground.T_ground_camera is None:
+        raise InputError("canopy_top_stems needs a successful ground fit")
+    if labels.shape != valid.shape or xyz_camera.shape != labels.shape + (3,):
+        raise InputError(f"labels {labels.shape}, valid {valid.shape} and xyz "
+                         f"{xyz_camera.shape} must describe the same (H, W) grid")
+    T = np.asarray(ground.T_ground_camera, np.float64)
+    sel = valid & (labels > 0) & (labels <= count)
+    ids = labels[sel]
+    p = xyz_camera[sel].astype(np.float64)
+    g = p @ T[:3, :3].T + T[:3, 3]
+    # rank of each point's height within its plant (ascending), then keep the top share
+    order = np.lexsort((g[:, 2], ids))
+    n = np.bincount(ids, minlength=count + 1)
+    start = np.concatenate([[0], np.cumsum(n)[:-1]])
+    rank = np.empty(ids.size, np.int64)
+    rank[order] = np.arange(ids.size) - start[ids[order]]
+    keep = rank >= np.floor((1.0 - top_share) * n[ids])
+    ids, g, w = ids[keep], g[keep], (p[keep, 2] * p[keep, 2])
+    total = np.bincount(ids, w, minlength=count + 1)[1:count + 1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        x = np.bincount(ids, w * g[:, 0], minlength=count + 1)[1:count + 1] / total
+        y = np.bincount(ids, w * g[:, 1], minlength=count + 1)[1:count + 1] / total
+    stems_g = np.stack([x, y, np.zeros(count)], axis=1)
+    stems_g[~(total > 0)] = np.nan
+    return stems_g, _ground_to_pixels(stems_g, T, camera)
+
+
+def _ground_to_pixels(stems_g: np.ndarray, T_ground_camera: np.ndarray, camera: Intrinsics
+                      ) -> np.ndarray:
+    """(K, 3) ground-frame m → (K, 2) pixels (u, v)."""
+    T_cg = np.linalg.inv(T_ground_camera)
+    pc = stems_g @ T_cg[:3, :3].T + T_cg[:3, 3]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.stack([camera.fx * pc[:, 0] / pc[:, 2] + camera.cx,
+                         camera.fy * pc[:, 1] / pc[:, 2] + camera.cy], axis=1)
 
 
 def stems_to_ground(stems_px: np.ndarray, camera: Intrinsics, ground: GroundFit) -> np.ndarray:
