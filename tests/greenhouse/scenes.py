@@ -113,8 +113,15 @@ def render_bench(
     intrinsics: Intrinsics | None = None,
     noise: bool = True,
     seed: int = 0,
+    noise_correlation_px: float = 0.0,
+    noise_seed: int | None = None,
 ) -> BenchRender:
-    """Render a bench with ``pots``; tilts (deg) = bench slope + camera misalignment."""
+    """Render a bench with ``pots``; tilts (deg) = bench slope + camera misalignment.
+
+    Depth noise σ = c·z², spatially correlated with a Gaussian ρ(r) = exp(−r²/2ℓ²) of
+    ``noise_correlation_px`` = ℓ (white noise blurred by a Gaussian of ℓ/√2, rescaled to
+    unit variance; 0 = independent pixels as an ideal sensor); ``noise_seed`` draws
+    another noise realisation of the same scene (default ``seed``)."""
     cam = intrinsics or d435()
     scene, truth = build_scene(pots, seed)
     T = camera_pose((0.0, 0.0, camera_height_m), 90.0)
@@ -124,9 +131,15 @@ def render_bench(
     T[:3, :3] = Ry @ Rx @ T[:3, :3]
 
     def noisy(depth, view, rng):
-        return (depth + rng.normal(0.0, 1.0, depth.shape) * D435_NOISE_PER_M * depth**2).astype(
-            np.float32
-        )
+        if noise_seed is not None:
+            rng = np.random.default_rng(noise_seed)
+        unit = rng.normal(0.0, 1.0, depth.shape)
+        if noise_correlation_px > 0.0:
+            from scipy.ndimage import gaussian_filter
+
+            unit = gaussian_filter(unit, noise_correlation_px / np.sqrt(2.0))
+            unit /= unit.std()
+        return (depth + unit * D435_NOISE_PER_M * depth**2).astype(np.float32)
 
     r = render_rgbd(scene, cam, T, seed=seed, depth_model=noisy if noise else None)
     frame = r.to_frame()

@@ -89,11 +89,13 @@ def test_image_matching_survives_a_shifted_ground_origin():
         PlantMeasurement(k, 0.1 * d + 0.2 * k, 0.0, 0.05 + 0.003 * d, 0.001, 0.0, 0.002, 0.0,
                          0.0, 0.01, 100, False, np.nan, 0, u_px=100.0 * k + d, v_px=50.0)
         for k in range(1, 4))) for d in range(4)]
-    ground = track_growth(res, GrowthConfig())
+    ground = track_growth(res, GrowthConfig(register_shift=False))
+    registered = track_growth(res, GrowthConfig())  # the 10 cm shift found per date
     image = track_growth(res, GrowthConfig(match_in="image"))
     assert len(image.tracks) == 3 and all(len(t.t_s) == 4 for t in image.tracks)
     assert all(t.rate_m_per_day == pytest.approx(0.003) for t in image.tracks)
     assert len(ground.tracks) > 3
+    assert len(registered.tracks) == 3 and registered.shifts[-1][0] == pytest.approx(0.3)
 
 
 def test_image_roi_keeps_plants_out_and_checks_its_bounds():
@@ -167,10 +169,11 @@ LETTUCE = GreenhouseConfig().replace(
     segmentation={"hue_min_ratio": 0.9, "hue_max_ratio": 0.45, "saturation_min_ratio": 0.3,
                   "max_height_m": 0.4},
     height={"reference": "local"},
-    pots={"min_area_m2": 0.002, "max_single_area_m2": 0.08, "split_touching": True,
-          "split_min_distance_m": 0.07},
+    pots={"min_area_m2": 0.002, "max_single_area_m2": 0.15, "split_touching": True,
+          "split_min_distance_m": 0.07, "split_plant_ratio": 0.5, "fragment_area_ratio": 0.3,
+          "merge_gap_m": 0.03, "min_half_width_m": 0.015},
     growth={"match_in": "image"},
-    image_roi_ratio=(0.0, 0.16, 1.0, 0.85),
+    image_roi_ratio=(0.0, 0.16, 1.0, 0.9),
 )
 
 
@@ -186,10 +189,19 @@ def test_real_lettuce_grows(dataset):
     assert all(r.ok for r in results)
     med = [float(np.median(r.heights_m)) for r in results]
     assert med[-1] > med[0] + 0.015  # two weeks of growth
+    # fragments merged, lobes kept whole: about the 40 lettuces per date (75 clusters before)
+    assert all(len(r.plants) <= 52 for r in results)
+    # stereo depth is correlated over a few pixels at 2 m: σ near one pixel's 16 mm
+    assert all(2.0 < r.depth_correlation_px < 8.0 for r in results)
+    sig = np.median([p.height_sigma_m for r in results for p in r.plants])
+    assert 0.010 < sig < 0.025
     table = track_growth(results, LETTUCE.growth)
     long = [t for t in table.tracks if len(t.t_s) >= 4]
-    assert len(long) >= 25
-    assert np.mean([t.rate_m_per_day > 0 for t in long]) > 0.7
+    assert len(long) >= 30
+    rated = [t for t in long if np.isfinite(t.rate_m_per_day)]
+    assert np.mean([t.rate_m_per_day > 0 for t in rated]) > 0.8
+    stressed = [t for t in table.tracks if t.stressed]
+    assert len(stressed) <= 3 and all(np.isfinite(t.rate_m_per_day) for t in stressed)
 
 
 def _discs(shape, discs):

@@ -169,3 +169,24 @@ def test_single_pot_position_is_on_the_bench():
     assert res.ok and len(res.plants) == 1
     assert res.plants[0].height_m == pytest.approx(r.truth_m[0], abs=0.001)
     assert res.plants[0].raw_height_m == pytest.approx(r.truth_m[0], abs=0.001)
+
+
+def test_sigma_counts_correlated_depth_noise(tilted_bench):
+    from scenes import grid_pots, render_bench
+
+    assert process(tilted_bench.frame).depth_correlation_px == 0.0  # independent pixels
+    r = render_bench(grid_pots(2, 1, 0.2, np.array([0.1, 0.15])), seed=3,
+                     noise_correlation_px=3.0)
+    measured = process(r.frame)
+    assert measured.depth_correlation_px == pytest.approx(3.0, rel=0.2)
+    independent = process(r.frame, config=GreenhouseConfig().replace(
+        height={"depth_correlation_px": 0.0}))
+    fixed = process(r.frame, config=GreenhouseConfig().replace(
+        height={"depth_correlation_px": 3.0}))
+    s_meas = sorted(p.height_sigma_m for p in measured.plants)
+    s_ind = sorted(p.height_sigma_m for p in independent.plants)
+    s_fix = sorted(p.height_sigma_m for p in fixed.plants)
+    assert all(a > 1.5 * b for a, b in zip(s_meas, s_ind, strict=True))
+    np.testing.assert_allclose(s_meas, s_fix, rtol=0.15)
+    # a window inside one correlation area is worth one pixel: σ at most the raw σ
+    assert all(p.height_sigma_m <= p.raw_height_sigma_m * 1.05 for p in measured.plants)

@@ -11,10 +11,17 @@ from cropsight.greenhouse.growth import (
     GrowthTable,
     PotTrack,
     growth_plot,
+    register_shift,
     track_growth,
     write_growth_csv,
 )
-from cropsight.greenhouse.height import depth_sigma_m, quadratic_peak, robust_field
+from cropsight.greenhouse.height import (
+    depth_sigma_m,
+    effective_sample_count,
+    measure_correlation_px,
+    quadratic_peak,
+    robust_field,
+)
 from cropsight.greenhouse.overlay import colourise_depth, overlay
 from cropsight.greenhouse.pots import group_height, label_plants, measure_plants
 from cropsight.greenhouse.process import GreenhouseState, process, working_camera
@@ -52,6 +59,9 @@ __all__ = [
     "PotTrack",
     "GrowthTable",
     "track_growth",
+    "register_shift",
+    "effective_sample_count",
+    "measure_correlation_px",
     "write_growth_csv",
     "growth_plot",
     "overlay",

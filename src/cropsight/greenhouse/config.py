@@ -241,6 +241,12 @@ class PotConfig(StageConfig):
     merge_gap_m: float = Field(
         0.03, ge=0.0, description="a fragment joins a cluster at most this far away, m"
     )
+    min_half_width_m: float = Field(
+        0.0,
+        ge=0.0,
+        description="a cluster reaches at least this deep inside its mask (half its width), m: "
+        "drops thin strips along bench walls and raft edges (0 = off)",
+    )
     border_margin_px: int = Field(
         2,
         ge=0,

@@ -1,4 +1,5 @@
-"""Debug overlay: plant mask tinted, each plant's robust top marked, height labels (mm)."""
+"""Debug overlay: plant mask tinted, each plant's robust top marked (hollow when the plant is
+cut by the image border), height labels (mm)."""
 
 from __future__ import annotations
 
@@ -45,8 +46,12 @@ def overlay(result: GreenhouseResult, color: np.ndarray | None, depth_m: np.ndar
     scale = max(w / 640.0, 1.0)
     for p in result.plants:
         c = (int(round(p.top_u_px)), int(round(p.top_v_px)))
-        cv2.circle(base, c, int(4 * scale), (255, 0, 0), -1)
+        # a plant cut by the image border: hollow marker and 'cut' (not in growth rates)
+        cv2.circle(base, c, int(4 * scale), (255, 0, 0), max(1, int(scale)) if p.touches_border
+                   else -1)
         text = f"{p.id}: {m_to_mm(p.height_m):.0f}+-{m_to_mm(p.height_sigma_m):.1f} mm"
+        if p.touches_border:
+            text += " cut"
         if p.is_group:
             text += f" (group {m_to_mm(p.group_height_m):.0f})"
         org = (c[0] + int(6 * scale), c[1] - int(6 * scale))

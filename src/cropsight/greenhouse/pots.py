@@ -38,6 +38,7 @@ def label_plants(
     split_px: tuple[float, float] | None = None,
     join_px: float = 0.0,
     merge_gap_px: float = 0.0,
+    min_half_width_px: float = 0.0,
 ) -> tuple[np.ndarray, int]:
     """Connected plant clusters (8-connected) with at least ``min_area_m2`` of canopy.
 
@@ -47,8 +48,9 @@ def label_plants(
     pixels parted by gaps up to this wide (px) belong to one cluster (connectivity of the
     mask dilated by half the gap; labels stay on the plant pixels); fragments below
     ``fragment_area_ratio`` of the median plant area join the nearest cluster within
-    ``merge_gap_px`` (:func:`merge_fragments`). Returns (labels (H, W) int32 with 0 = none
-    and clusters numbered 1..n by size, n).
+    ``merge_gap_px`` (:func:`merge_fragments`); clusters whose deepest pixel lies less than
+    ``min_half_width_px`` inside the mask are dropped (strips). Returns (labels (H, W) int32
+    with 0 = none and clusters numbered 1..n by size, n).
     """
     grown = plant.view(np.uint8)
     half = int(round(join_px / 2.0))
@@ -71,7 +73,12 @@ def label_plants(
     area[0] = 0.0
     if config.fragment_area_ratio > 0.0:
         lab, area = merge_fragments(lab, area, config, merge_gap_px)
-    keep = np.flatnonzero(area >= max(config.min_area_m2, np.finfo(float).tiny))
+    big_enough = area >= max(config.min_area_m2, np.finfo(float).tiny)
+    if min_half_width_px > 0.0:
+        inside = cv2.distanceTransform((lab > 0).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5)
+        deepest = np.asarray(ndimage.maximum(inside, lab, np.arange(area.size)), np.float32)
+        big_enough &= deepest >= min_half_width_px
+    keep = np.flatnonzero(big_enough)
     order = keep[np.argsort(-area[keep], kind="stable")]
     remap = np.zeros(n, np.int32)
     remap[order] = np.arange(1, order.size + 1, dtype=np.int32)

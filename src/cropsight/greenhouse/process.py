@@ -370,7 +370,7 @@ def _process(frame: Frame, state: GreenhouseState, config: GreenhouseConfig) -> 
         else None
     )
     labels, n = label_plants(plant, footprint, pc, split, pc.join_gap_m * px_per_m,
-                             pc.merge_gap_m * px_per_m)
+                             pc.merge_gap_m * px_per_m, pc.min_half_width_m * px_per_m)
     if n == 0:
         return _fail(
             frame,
