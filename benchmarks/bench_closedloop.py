@@ -14,7 +14,8 @@ error ≤ 0.7° mean; 002_ reported 3.85 / 3.00 cm mean and 2.44 / 1.92 cm SD (O
     python benchmarks/bench_closedloop.py [--steps-s 100] [--steps-o 160] [--sensor rgbd]
                                           [--camera-forward 0.535] [--lookahead 1.0]
                                           [--pitch 38] [--goal-smoothing 1] [--history-frames 10]
-                                          [--no-odometry] [--seeds 6] [--paths s,o]
+                                          [--local-fit-joint 0] [--no-odometry] [--seeds 6]
+                                          [--paths s,o]
 
 ``--no-odometry --goal-smoothing 0.5`` reproduces the stage before the odometry carry-over.
 """
@@ -56,6 +57,9 @@ def main() -> None:
                     help="tracking.goal_smoothing gain (1 = none; default: the config's)")
     ap.add_argument("--history-frames", type=int, default=None,
                     help="follow.history_frames (0 = no carry-over; default: the config's)")
+    ap.add_argument("--local-fit-joint", type=int, choices=(0, 1), default=None,
+                    help="follow.local_fit_joint (1: the goal's local re-fit uses every fitted "
+                         "row; default: the config's)")
     ap.add_argument("--no-odometry", action="store_true",
                     help="frames carry no pose (the rows stage then keeps no cell history)")
     ap.add_argument("--seeds", type=int, default=len(SEEDS), help="runs per path (≤ 6)")
@@ -72,6 +76,8 @@ def main() -> None:
         rows = rows.replace(tracking=rows.tracking.replace(goal_smoothing=args.goal_smoothing))
     if args.history_frames is not None:
         rows = rows.replace(follow=rows.follow.replace(history_frames=args.history_frames))
+    if args.local_fit_joint is not None:
+        rows = rows.replace(follow=rows.follow.replace(local_fit_joint=bool(args.local_fit_joint)))
     extra["rows_config"] = rows
     steps_of = {"s": args.steps_s, "o": args.steps_o, "straight": args.steps_s}
     for path in args.paths.split(","):

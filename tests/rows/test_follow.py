@@ -76,6 +76,33 @@ def test_goal_point_on_the_fitted_curve():
     assert all(math.isnan(v) for v in failed.goal_point_m(1.0))
 
 
+def test_joint_local_fit_pools_the_neighbour_rows():
+    # exact quadratic rows: the joint local re-fit reproduces the curve at the goal
+    cells = _lattice_cells(0.0, 0.0, curvature=0.2, gap_every=3)
+    joint = fit_followed_row(cells, FollowConfig(local_fit_joint=True), y_ref_m=-0.3)
+    gx, gy = joint.goal_point_m(1.0)
+    lx, ly = joint.goal_point_m(1.0, local_width_m=0.6)
+    assert lx == pytest.approx(gx, abs=2e-3) and ly == pytest.approx(gy, abs=2e-3)
+    assert lx == pytest.approx(0.1 * ly * ly, abs=3e-3)
+    assert set(np.unique(joint.fitted_rows)) == {-2, -1, 0, 1, 2}
+    # the followed row's plants scattered laterally (σ 3 cm), the neighbours' exact: the
+    # joint re-fit's goal stays on the true curve, the followed row alone follows its scatter
+    rng = np.random.default_rng(4)
+    noisy = cells.copy()
+    on_row = np.abs(noisy[:, 0] - 0.1 * noisy[:, 1] ** 2) < 0.1
+    n_plants = int(np.ceil(noisy[:, 1].max() / 0.25)) + 1
+    plant = (noisy[:, 1] // 0.25).astype(int)
+    noisy[on_row, 0] += rng.normal(0.0, 0.03, n_plants)[plant[on_row]]
+    errors = {}
+    for pooled in (False, True):
+        r = fit_followed_row(noisy, FollowConfig(local_fit_joint=pooled), y_ref_m=-0.3)
+        lx, ly = r.goal_point_m(1.0, local_width_m=0.6)
+        errors[pooled] = abs(lx - 0.1 * ly * ly)
+    # measured: 32 mm alone, 6.2 mm jointly (the followed row still weighs 1/5 of the shape)
+    assert errors[True] < 0.3 * errors[False]
+    assert errors[True] < 0.01
+
+
 def test_fit_followed_row_degenerate_and_bad():
     empty = fit_followed_row(np.zeros((0, 3)))
     assert not empty.ok and empty.no_crop_ahead

@@ -235,14 +235,23 @@ class FollowConfig(StageConfig):
         "robot reference point, else the frame is a headland (no crop ahead), m",
     )
     history_frames: int = Field(
-        10, ge=0, description="frames with an odometry pose keep the crop cells of this "
+        20, ge=0, description="frames with an odometry pose keep the crop cells of this "
         "many earlier frames, carried into the current ground frame by the vehicle's motion "
         "(a local map: fills the ground the camera has passed, under the pure-pursuit goal; "
-        "0 = off), count",
+        "0 = off). bench_closedloop, 6 seeds: steering error S 1.66° / O 1.60° with 10, "
+        "S 1.61° with 20 (cells near the goal were seen from farther, with the neighbour "
+        "rows in view), count",
     )
     history_behind_m: float = Field(
         0.6, ge=0, description="carried-over cells are kept down to this distance behind "
         "the camera foot, m",
+    )
+    local_fit_joint: bool = Field(
+        True, description="the local re-fit around the pure-pursuit goal "
+        "(steering.goal_local_width_m) fits every fitted row jointly (own intercepts, shared "
+        "shape) instead of the followed row alone: a row's few plants near the goal scatter "
+        "about its centre line (synthetic rows: 3 cm), its neighbours' plants average that "
+        "out (bench_closedloop with history_frames 20: S 1.61° → 1.42° steering error)",
     )
 
 

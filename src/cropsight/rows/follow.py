@@ -70,6 +70,10 @@ class FollowedRow:
     coeffs: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
     cells_m: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 3)))
     all_cells_m: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 3)))
+    #: cells of every fitted row (N, 3) x, y, weight and their row index (N,), 0 = followed
+    fitted_cells_m: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 3)))
+    fitted_rows: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, int))
+    config: FollowConfig | None = None
 
     def centre_x_m(self, y_m: np.ndarray) -> np.ndarray:
         """x (m) of the fitted centre line at ground distances ``y_m`` (m)."""
@@ -82,6 +86,17 @@ class FollowedRow:
         c = self.cells_m
         if c.shape[0] < LOCAL_FIT_MIN_CELLS or np.ptp(c[:, 1]) < width_m:
             return self.coeffs
+        f = self.fitted_cells_m
+        if (self.config is not None and self.config.local_fit_joint
+                and np.unique(self.fitted_rows).size >= 2):
+            # every fitted row at once (own intercepts, shared shape): the neighbours'
+            # plants average the scatter of the followed row's few plants near the goal
+            g = np.exp(-0.5 * ((f[:, 1] - y_centre_m) / width_m) ** 2)
+            local = np.column_stack([f[:, 0], f[:, 1] - self.y_ref_m, f[:, 2] * g])
+            coef, rows, per_row, lattice, _ = _joint_fit(local, self.fitted_rows,
+                                                         LOCAL_FIT_DEGREE, self.config,
+                                                         near_weight=False)
+            return _row_polynomial(coef, rows, per_row, lattice, LOCAL_FIT_DEGREE, 0)
         w = c[:, 2] * np.exp(-0.5 * ((c[:, 1] - y_centre_m) / width_m) ** 2)
         return np.polyfit(c[:, 1] - self.y_ref_m, c[:, 0], LOCAL_FIT_DEGREE, w=np.sqrt(w))
 
@@ -285,7 +300,8 @@ def _curvature_t(A: np.ndarray, x: np.ndarray, coef: np.ndarray, sw: np.ndarray,
     return abs(float(coef[column])) / se if se > 0 else math.inf
 
 
-def _joint_fit(cells: np.ndarray, k: np.ndarray, degree: int, config: FollowConfig):
+def _joint_fit(cells: np.ndarray, k: np.ndarray, degree: int, config: FollowConfig,
+               near_weight: bool = True):
     """IRLS (Tukey) least squares of the multi-row model → (coefficients, row ids,
     per-row curvature, lattice, |t| of the shared y² coefficient (inf below degree 2))."""
     y, x = cells[:, 1], cells[:, 0]
@@ -293,7 +309,7 @@ def _joint_fit(cells: np.ndarray, k: np.ndarray, degree: int, config: FollowConf
     per_row = config.curvature_per_row and row_ids.size >= 3 and degree >= 2
     lattice = config.equal_spacing and row_ids.size >= 2
     A = _joint_design(y, k, row_ids, degree, per_row, lattice)
-    near = np.exp(-np.maximum(y, 0.0) / config.near_weight_length_m)
+    near = np.exp(-np.maximum(y, 0.0) / config.near_weight_length_m) if near_weight else 1.0
     w = cells[:, 2] * near
     robust = np.ones_like(w)
     coef = np.zeros(A.shape[1])
@@ -408,6 +424,8 @@ def fit_followed_row(
     d2 = float(np.polyval(np.polyder(coeffs, 2), 0.0)) if coeffs.size > 2 else 0.0
     row_cells = sel[on_row].copy()
     row_cells[:, 1] += y_ref_m
+    fitted = sel.copy()
+    fitted[:, 1] += y_ref_m
     return FollowedRow(
         ok=True,
         psi_deg=float(rad_to_deg(math.atan(d1))),
@@ -417,4 +435,7 @@ def fit_followed_row(
         coeffs=coeffs,
         cells_m=row_cells,
         all_cells_m=cells,
+        fitted_cells_m=fitted,
+        fitted_rows=k,
+        config=config,
     )
