@@ -23,6 +23,8 @@ def test_shipped_model_matches_and_loads(monkeypatch, tmp_path):
     assert meta["versions"]["scikit-learn"]
     model = dm.default_model()
     assert model.classes == (0, 1) and model.report is not None
+    assert model.segmentation.frame_relative_features  # the shipped model is 23-D
+    assert dm.shipped_model_path().stat().st_size <= 200_000  # the package stays small
 
 
 def test_version_mismatch_retrains_and_caches(monkeypatch, tmp_path, caplog):
@@ -38,6 +40,7 @@ def test_version_mismatch_retrains_and_caches(monkeypatch, tmp_path, caplog):
         model = dm.default_model(retrain_scenes=2)
     assert "retraining" in caplog.text and "0.0.1" in caplog.text
     assert model.metadata["train_scenes_count"] == 2
+    assert all(c.max_depth_count <= dm.DEFAULT_MAX_DEPTH for c in model.report.candidates)
     assert dm.cached_model_path().is_file()
     caplog.clear()
     with caplog.at_level(logging.WARNING, logger="cropsight.harvest"):

@@ -49,6 +49,7 @@ from cropsight.vision.model_store import load_or_retrain
 
 __all__ = [
     "TRAIN_WIDTH_PX",
+    "DEFAULT_MAX_DEPTH",
     "random_scene_config",
     "scene_mask",
     "synthetic_pairs",
@@ -81,6 +82,10 @@ ROUTE_ANGLE_DEG = (-12.0, 12.0)
 ROUTE_OFFSET_M = (0.2, 1.6)
 #: share of scenes with the standing crop on the left
 LEFT_SIDE_SHARE = 0.25
+#: deepest trees the shipped model's CV may choose: the package keeps it small (the
+#: paper's 15 × depth 15 on the 160 scenes' 25 284 superpixels fits 15 real trees, 1.1 MB,
+#: CV macro F1 0.984 against 0.980 for 15 × depth 6 at ~140 KB)
+DEFAULT_MAX_DEPTH = 6
 
 
 def random_scene_config(
@@ -158,15 +163,17 @@ def train_default_model(
     """Render ``scenes`` synthetic scenes and train AdaBoost with 10-fold CV model selection.
 
     Seeds are ``first_seed .. first_seed + scenes - 1`` (default 910000…, never used by
-    tests or benchmarks). The candidates are ``config.cv_candidates`` (the paper's 15 trees
-    of depth 15 first, then shallower real ensembles); the CV report, with the trees each
-    candidate really fitted, is kept in the model.
+    tests or benchmarks). The candidates are those of ``config.cv_candidates`` with trees
+    no deeper than :data:`DEFAULT_MAX_DEPTH` (all of them when none is), so that the shipped
+    file stays small; the CV report, with the trees each candidate really fitted, is kept
+    in the model.
     """
     if scenes < 2:
         raise InputError(f"the default model needs at least 2 training scenes, got {scenes}")
     config = config or SegmentationConfig()
     pairs = list(synthetic_pairs(first_seed, scenes, lodged_class=config.lodged_class))
-    model = train_model(pairs, config,
+    small = [c for c in config.cv_candidates if c[1] <= DEFAULT_MAX_DEPTH]
+    model = train_model(pairs, config, candidates=small or None,
                         source=f"cropsight synthetic harvest scenes, seeds {first_seed}.."
                                f"{first_seed + scenes - 1}, {TRAIN_WIDTH_PX} px wide")
     model.metadata.update({"train_first_seed": first_seed, "train_scenes_count": scenes,
