@@ -9,7 +9,9 @@ pot (Eq. 22). Without open3d the peer is our own stage at full resolution with t
 SOR on the whole frame. Ours and the peer run in turns; wall
 times are medians (and minima) of the repeats, CPU times (time.process_time) medians: the
 figure a shared machine's load does not inflate. The real 4K depth-only tomato frame is timed
-too when ../shared/data is there. Run: python benchmarks/bench_greenhouse.py
+too when ../shared/data is there, the PEESE lettuce series (clusters, border cuts, tracks,
+rates, stress flags, σ against the tracks' scatter) and the σ calibration on noisy synthetic
+benches (independent and correlated depth noise). Run: python benchmarks/bench_greenhouse.py
 """
 
 from __future__ import annotations
@@ -166,8 +168,67 @@ def _peese() -> None:
     t = _interleaved(fns, dict.fromkeys(fns, 5))
     res = [process(f, config=LETTUCE) for f in frames]
     print("peese 640x480 per date: " + "; ".join(
-        f"{len(r.plants)} plants {v[0] * 1e3:.0f} ms wall, CPU {v[2] * 1e3:.0f} ms"
+        f"{len(r.plants)} plants ({sum(p.touches_border for p in r.plants)} cut by the border) "
+        f"{v[0] * 1e3:.0f} ms wall, CPU {v[2] * 1e3:.0f} ms"
         for r, v in zip(res, t.values(), strict=True)))
+    from cropsight.greenhouse import track_growth
+
+    table = track_growth(res, LETTUCE.growth)
+    rated = [x for x in table.tracks if np.isfinite(x.rate_m_per_day)]
+    chi = []
+    for x in rated:  # scatter of the uncut heights about their line, in units of their σ
+        u = ~np.array(x.touches_border)
+        if u.sum() >= 4:
+            d = (np.array(x.t_s)[u] - x.t_s[0]) / 86400.0
+            h, s = np.array(x.height_m)[u], np.array(x.sigma_m)[u]
+            c = np.polyfit(d, h, 1, w=1.0 / s)
+            chi.append(float(np.sum(((h - np.polyval(c, d)) / s) ** 2) / (u.sum() - 2)))
+    print(f"peese growth: {len(table.tracks)} tracks, {sum(len(x.t_s) == 5 for x in table.tracks)} "
+          f"on all 5 dates, {len(rated)} with a rate (uncut dates), median rate "
+          f"{np.median([x.rate_m_per_day for x in rated]) * 1e3:.2f} mm/day, "
+          f"{sum(x.stressed for x in table.tracks)} stress flag(s); depth correlation "
+          f"{np.median([r.depth_correlation_px for r in res]):.1f} px, median height σ "
+          f"{np.median([p.height_sigma_m for r in res for p in r.plants]) * 1e3:.1f} mm, "
+          f"χ²/dof of the tracks' scatter about their line: median {np.median(chi):.2f} "
+          f"({len(chi)} tracks with ≥ 4 uncut dates)")
+
+
+def _sigma_calibration() -> None:
+    """Stated robust-height σ against the repeat variation over noise draws of the same
+    benches (6 pots × 4 scenes × 6 draws), with independent and correlated (ℓ = 4 px) depth
+    noise, σ counting effective samples (ℓ measured) or every pixel as independent."""
+    cases = ((320, 0.0, None), (320, 4.0, None), (320, 4.0, 0.0), (640, 4.0, None))
+    for w, ell, fixed in cases:
+        cfg = GreenhouseConfig() if fixed is None else GreenhouseConfig().replace(
+            height={"depth_correlation_px": fixed})
+        rng = np.random.default_rng(0)
+        err, sig, dev, ells = [], [], [], []
+        for scene in range(4):
+            hs = rng.uniform(0.05, 0.25, 6)
+            reps = []
+            for rep in range(6):
+                r = render_bench(grid_pots(3, 2, 0.2, hs), tilt_x_deg=2.0, tilt_y_deg=-3.0,
+                                 intrinsics=d435(w, w * 3 // 4), seed=scene,
+                                 noise_correlation_px=ell, noise_seed=1000 * scene + rep)
+                res = process(r.frame, config=cfg)
+                ells.append(res.depth_correlation_px)
+                tops = np.array([[p.top_u_px, p.top_v_px] for p in res.plants])
+                h = _match_uv(tops, np.array([p.height_m for p in res.plants]), r)
+                s = _match_uv(tops, np.array([p.height_sigma_m for p in res.plants]), r)
+                err += list(h - r.truth_m)
+                sig += list(s)
+                reps.append(h)
+            reps = np.array(reps)
+            dev += list(((reps - reps.mean(axis=0)) * np.sqrt(6 / 5)).ravel())
+        err, sig, dev = np.array(err), np.array(sig), np.array(dev)
+        how = "ℓ measured" if fixed is None else f"ℓ fixed at {fixed:g} px (independent)"
+        print(f"σ calibration {w}x{w * 3 // 4}, noise ℓ = {ell:g} px, {how} "
+              f"(median {np.median(ells):.2f}): median σ {np.median(sig) * 1e3:.2f} mm, "
+              f"repeat SD {np.std(dev) * 1e3:.2f} mm, "
+              f"|repeat dev| ≤ σ {np.mean(np.abs(dev) <= sig):.0%}, "
+              f"|error vs GT| ≤ σ {np.mean(np.abs(err) <= sig):.0%} "
+              f"(bias {np.mean(err) * 1e3:+.2f} mm, MAE {np.mean(np.abs(err)) * 1e3:.2f} mm; "
+              f"n = {err.size})")
 
 
 def main() -> None:
@@ -217,6 +278,7 @@ def main() -> None:
               f"{peer[2] / ours[2]:.1f}x (min-wall ratio {peer[1] / ours[1]:.1f}x)")
     _tomato()
     _peese()
+    _sigma_calibration()
     print(f"load average during the run: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 
 

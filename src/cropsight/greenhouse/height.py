@@ -198,14 +198,18 @@ def local_references(
     of the ``background`` (H, W) bool pixels (valid, not plant) lying between ``gap_px`` and
     ``gap_px + width_px`` from the cluster, each pixel given to its nearest cluster. NaN
     where fewer than ``min_pixels_count`` such pixels exist (the caller falls back)."""
-    from scipy import ndimage
-
     out = np.full(n, np.nan)
     if n == 0:
         return out
-    dist, (iy, ix) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
+    inside = labels > 0
+    # distance to the nearest cluster pixel (5x5 chamfer, ~1 % of Euclidean) and its index
+    dist, nearest = cv2.distanceTransformWithLabels(
+        (~inside).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5, labelType=cv2.DIST_LABEL_PIXEL
+    )
+    owner = np.zeros(int(nearest.max()) + 1, np.int64)
+    owner[nearest[inside]] = labels[inside]
     ring = background & (dist > gap_px) & (dist <= gap_px + width_px) & np.isfinite(height_m)
-    lab = labels[iy[ring], ix[ring]].astype(np.int64)
+    lab = owner[nearest[ring]]
     h = height_m[ring].astype(np.float64)
     order = np.lexsort((h, lab))
     lab, h = lab[order], h[order]

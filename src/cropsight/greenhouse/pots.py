@@ -65,7 +65,7 @@ def label_plants(
     if split_px is not None:
         spacing, depth = split_px
         if config.split_plant_ratio is not None:
-            d_px = typical_plant_diameter_px(lab, n, weights, config)
+            d_px = typical_plant_diameter_px(lab, n, weights, config, plant)
             if np.isfinite(d_px):
                 spacing = max(spacing, config.split_plant_ratio * d_px)
         lab, n = split_touching(plant, lab, n, spacing, depth)
@@ -76,8 +76,8 @@ def label_plants(
     big_enough = area >= max(config.min_area_m2, np.finfo(float).tiny)
     if min_half_width_px > 0.0:
         inside = cv2.distanceTransform((lab > 0).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5)
-        deepest = np.asarray(ndimage.maximum(inside, lab, np.arange(area.size)), np.float32)
-        big_enough &= deepest >= min_half_width_px
+        deep = np.bincount(lab[inside >= min_half_width_px], minlength=area.size) > 0
+        big_enough &= deep
     keep = np.flatnonzero(big_enough)
     order = keep[np.argsort(-area[keep], kind="stable")]
     remap = np.zeros(n, np.int32)
@@ -92,12 +92,19 @@ def _single_plant_areas(area_m2: np.ndarray, config: PotConfig) -> np.ndarray:
 
 
 def typical_plant_diameter_px(
-    labels: np.ndarray, n: int, footprint_m2: np.ndarray, config: PotConfig
+    labels: np.ndarray, n: int, footprint_m2: np.ndarray, config: PotConfig,
+    plant: np.ndarray | None = None,
 ) -> float:
     """Equivalent diameter (px) of the median single-plant cluster of ``labels`` (n labels
-    incl. 0; ``footprint_m2`` (H·W,) per-pixel area, 0 off the plant); NaN when none."""
-    count = np.bincount(labels.ravel(), minlength=n).astype(float)
-    area = np.bincount(labels.ravel(), weights=footprint_m2, minlength=n)
+    incl. 0; ``footprint_m2`` (H·W,) per-pixel area, 0 off the plant; ``plant`` (H, W) bool
+    the labelled pixels, to count only those); NaN when none."""
+    if plant is not None:
+        flat = plant.ravel()
+        lab, fp = labels.ravel()[flat], footprint_m2[flat]
+    else:
+        lab, fp = labels.ravel(), footprint_m2
+    count = np.bincount(lab, minlength=n).astype(float)
+    area = np.bincount(lab, weights=fp, minlength=n)
     single = (area >= config.min_area_m2) & (area <= config.max_single_area_m2) & (count > 0)
     single[0] = False
     if not single.any():
