@@ -127,3 +127,11 @@ def test_stress_needs_a_deficit_beyond_the_rate_sigma():
     assert sum(t.stressed for t in track_growth(noisy).tracks) == 0  # 3 cm σ: not significant
     assert sum(t.stressed for t in track_growth(noisy, GrowthConfig(stress_sigmas=0.0)).tracks
                ) == 1
+
+
+def test_stress_needs_three_uncut_dates():
+    results, _ = _series(np.random.default_rng(2))
+    two = results[:2]
+    assert sum(t.stressed for t in track_growth(two).tracks) == 0
+    assert sum(t.stressed for t in track_growth(
+        two, GrowthConfig(stress_min_dates_count=2)).tracks) == 1

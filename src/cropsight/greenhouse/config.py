@@ -304,6 +304,12 @@ class GrowthConfig(StageConfig):
     min_dates_count: int = Field(
         2, ge=2, description="a growth rate needs heights on this many dates"
     )
+    stress_min_dates_count: int = Field(
+        3,
+        ge=2,
+        description="a stress flag needs a rate from at least this many uncut dates (a line "
+        "through two heights cannot show that one of them jumped)",
+    )
 
 
 class GreenhouseConfig(StageConfig):

@@ -185,7 +185,9 @@ def track_growth(results: list[GreenhouseResult], config: GrowthConfig | None = 
         ref = np.median(rates[nb], axis=1)
         sig = np.array([t.rate_sigma_m_per_day for t in rated])
         significant = (ref - rates) > config.stress_sigmas * sig
-        stressed = (ref > 0) & (rates < config.stress_ratio * ref) & significant
+        enough = np.array([len(t.t_s) - sum(t.touches_border) for t in rated]) >= (
+            config.stress_min_dates_count)
+        stressed = (ref > 0) & (rates < config.stress_ratio * ref) & significant & enough
         for t, s in zip(rated, stressed, strict=True):
             t.stressed = bool(s)
     return GrowthTable(tracks, [r.t_s for r in results], shifts)

@@ -151,33 +151,38 @@ def merge_fragments(
 def split_touching(
     plant: np.ndarray, labels: np.ndarray, n: int, min_distance_px: float, min_radius_px: float
 ) -> tuple[np.ndarray, int]:
-    """Split touching plants: a watershed of the negated distance transform of ``plant``
-    from one seed per distance maximum (seeds ≥ ``min_distance_px`` apart, ≥
-    ``min_radius_px`` inside the mask). A cluster without such a seed stays whole.
-    Returns (labels (H, W) int32, label count incl. 0)."""
-    from skimage.feature import peak_local_max
+    """Split touching plants: per cluster, a watershed of its negated distance transform
+    from one seed per distance maximum (a pixel that is the maximum of the cluster's
+    distances within ± ``min_distance_px``, at least ``min_radius_px`` inside the mask;
+    equal neighbours form one seed). A cluster with fewer than two seeds stays whole; the
+    watershed runs on the bounding boxes of the others only. Returns (labels (H, W) int32,
+    label count incl. 0)."""
     from skimage.segmentation import watershed
 
     dist = cv2.distanceTransform(plant.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-    peaks = peak_local_max(
-        dist,
-        min_distance=max(1, int(round(min_distance_px))),
-        threshold_abs=float(min_radius_px),
-        labels=labels,
-        exclude_border=False,
-    )
-    if peaks.shape[0] == 0:
-        return labels, n
-    markers = np.zeros(labels.shape, np.int32)
-    markers[peaks[:, 0], peaks[:, 1]] = np.arange(1, peaks.shape[0] + 1, dtype=np.int32)
-    split = watershed(-dist, markers, mask=plant, connectivity=2).astype(np.int32)
-    seeded = np.zeros(n, bool)
-    seeded[labels[peaks[:, 0], peaks[:, 1]]] = True
-    seeded[0] = True
-    rest = ~seeded[labels]  # clusters too thin for a seed keep their own label
-    m = peaks.shape[0]
-    split[rest] = m + labels[rest]
-    return split, m + n
+    md = max(1, int(round(min_distance_px)))
+    kernel = np.ones((2 * md + 1, 2 * md + 1), np.uint8)
+    out = labels.copy()
+    count = n
+    for k, sl in enumerate(ndimage.find_objects(labels, n - 1), start=1):
+        if sl is None:
+            continue
+        mine = labels[sl] == k
+        d = np.where(mine, dist[sl], np.float32(0.0))
+        if float(d.max()) < min_radius_px:
+            continue
+        local_max = cv2.dilate(d, kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+        peak = mine & (d >= min_radius_px) & (d >= local_max)
+        m, seeds = cv2.connectedComponents(peak.view(np.uint8), connectivity=8,
+                                           ltype=cv2.CV_32S)
+        if m - 1 < 2:
+            continue
+        seg = watershed(-d, seeds, mask=mine, connectivity=2)
+        remap = np.concatenate([[0, k], np.arange(count, count + m - 2)]).astype(np.int32)
+        box = out[sl]
+        box[mine] = remap[seg[mine]]
+        count += m - 2
+    return out, count
 
 
 @dataclasses.dataclass(frozen=True)
