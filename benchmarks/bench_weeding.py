@@ -70,7 +70,9 @@ COLOUR_SCENES = 3
 
 # --- 1. synthetic beds ------------------------------------------------------------------
 def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
-              default_model: bool = False, stem_from: str | None = None) -> None:
+              default_model: bool = False, stem_from: str | None = None,
+              split: bool | None = None, rows: bool = False,
+              spacing: float | None = None) -> None:
     from cropsight.synth.weeding import WeedingSceneConfig, render_weeding
 
     for crop in crops:
@@ -82,6 +84,14 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
             if stem_from is not None:
                 base = base.replace(extraction=base.extraction.replace(
                     stem_from=stem_from).model_dump())
+            if split is not None:
+                base = base.replace(extraction=base.extraction.replace(
+                    crown_regroup=split).model_dump())
+            if rows:
+                base = base.replace(planting={"enabled": True})
+            if spacing is not None:
+                base = base.replace(extraction=base.extraction.replace(
+                    crop_spacing_m=spacing).model_dump())
             print(f"\n[{crop}] shipped default classifier: {clf.trained_on}")
         else:
             base = WeedingConfig(extract_leaves=True)
@@ -350,6 +360,12 @@ def main() -> None:
                     help="synthetic beds: classify with the shipped default model")
     ap.add_argument("--stem-from", default=None,
                     help="synthetic beds with --default-model: override extraction.stem_from")
+    ap.add_argument("--crown-regroup", choices=("on", "off"), default=None,
+                    help="synthetic beds with --default-model: override extraction.crown_regroup")
+    ap.add_argument("--rows", action="store_true",
+                    help="synthetic beds with --default-model: planting-row prior on")
+    ap.add_argument("--crop-spacing", type=float, default=None,
+                    help="synthetic beds with --default-model: extraction.crop_spacing_m")
     a = ap.parse_args()
     skip = set(a.skip.split(","))
     if "speed" not in skip:
@@ -360,7 +376,8 @@ def main() -> None:
         peese(a.out, a.docs)
     if "synth" not in skip:
         synthetic(a.scenes_per_cell, a.train_scenes, a.crops.split(","), a.default_model,
-                  a.stem_from)
+                  a.stem_from, None if a.crown_regroup is None else a.crown_regroup == "on",
+                  a.rows, a.crop_spacing)
 
 
 if __name__ == "__main__":

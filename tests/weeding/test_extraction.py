@@ -10,7 +10,12 @@ from beds import CAMERA, make_bed
 
 from cropsight.errors import InputError
 from cropsight.weeding.config import ExtractionConfig
-from cropsight.weeding.extraction import above_ground_map, extract_plants, mexican_hat_responses
+from cropsight.weeding.extraction import (
+    above_ground_map,
+    extract_plants,
+    mexican_hat_responses,
+    regroup_at_crowns,
+)
 from cropsight.weeding.preprocess import preprocess_depth
 from cropsight.weeding.segmentation import segment_vegetation
 
@@ -109,3 +114,62 @@ def test_scale_bias_finds_a_rosette_as_one_plant_at_its_centre():
     assert plain.count > 1  # one peak per leaf blade
     assert biased.count == 1
     np.testing.assert_allclose(biased.stems_px[0], [80.0, 80.0], atol=1.5)
+
+
+
+def _domes(centres_px, shape=(120, 240), radius_px=70.0, height_m=0.2):
+    """Rosette-like domes (height ∝ 1 − (r/R)²) over the soil; 2 mm pixels."""
+    yy, xx = np.mgrid[: shape[0], : shape[1]].astype(np.float64)
+    h = np.zeros(shape)
+    for cx, cy in centres_px:
+        h = np.maximum(h, height_m * (1 - (np.hypot(xx - cx, yy - cy) / radius_px) ** 2))
+    return h.astype(np.float32), h > 0
+
+
+def test_touching_crowns_part_and_pieces_of_one_crown_join():
+    """Two crowns 0.3 m apart in one piece become two plants parted midway; a third crown's
+    canopy cut into two pieces (a gap at a petiole) becomes one plant; the weed stays."""
+    hmap, veg = _domes([(70, 60), (220, 60), (420, 60)], shape=(120, 560), radius_px=90.0)
+    labels = np.zeros(veg.shape, np.int32)
+    labels[veg] = 1
+    labels[veg & (np.arange(560) >= 330)] = 2  # the third plant ...
+    labels[:, 418:423] = 0  # ... with a gap through its crown
+    labels[veg & (np.arange(560) >= 420)] = 3
+    labels[5:9, 540:545] = 4  # a small weed
+    hmap[labels == 0] = 0
+    out, source, n = regroup_at_crowns(labels, hmap, np.array([True, True, True, False]),
+                                       0.002, 0.2)
+    assert n == 3
+    assert out[60, 70] != out[60, 220] and out[60, 400] == out[60, 440]
+    assert len({out[60, 70], out[60, 220], out[60, 400]}) == 3
+    np.testing.assert_array_equal(out > 0, labels > 0)  # no pixel gained or lost
+    cut = np.flatnonzero(np.diff(out[60, 10:290]) != 0) + 10
+    assert abs(int(cut[0]) - 145) <= 5  # within one cell of the crown grid (σ / 3 = 5 px)
+    np.testing.assert_array_equal(np.unique(out[labels == 4]), [4])  # the weed, renumbered
+    assert source[3] == 3 and set(source[:3]) <= {0, 1, 2}
+
+
+def test_regroup_leaves_weeds_and_one_crown_alone():
+    hmap, veg = _domes([(120, 60)])
+    labels = veg.astype(np.int32)
+    out, source, n = regroup_at_crowns(labels, hmap, np.array([True]), 0.002, 0.2)
+    assert n == 1
+    np.testing.assert_array_equal(out, labels)  # one crown stays one plant
+    out2, source2, n2 = regroup_at_crowns(labels, hmap, np.array([False]), 0.002, 0.2)
+    assert n2 == 0
+    np.testing.assert_array_equal(out2, labels)  # a weed is not regrouped
+    empty, s0, n0 = regroup_at_crowns(np.zeros((20, 20), np.int32),
+                                      np.zeros((20, 20), np.float32), np.zeros(0, bool),
+                                      0.002, 0.2)
+    assert not empty.any() and s0.size == 0 and n0 == 0
+
+
+def test_regroup_at_crowns_bad_input():
+    hmap, veg = _domes([(120, 60)])
+    labels = veg.astype(np.int32)
+    with pytest.raises(InputError, match="must match"):
+        regroup_at_crowns(labels[:10], hmap, np.array([True]), 0.002, 0.2)
+    with pytest.raises(InputError, match="positive"):
+        regroup_at_crowns(labels, hmap, np.array([True]), 0.0, 0.2)
+    with pytest.raises(InputError, match="grouped"):
+        regroup_at_crowns(labels * 2, hmap, np.array([True]), 0.002, 0.2)

@@ -13,6 +13,7 @@ from cropsight.weeding.config import (
     ClassifierConfig,
     ExtractionConfig,
     LeafConfig,
+    PlantingPriorConfig,
     PreprocessConfig,
     SegmentationConfig,
     StemRefineConfig,
@@ -31,6 +32,7 @@ from cropsight.weeding.extraction import (
     above_ground_map,
     extract_plants,
     mexican_hat_responses,
+    regroup_at_crowns,
 )
 from cropsight.weeding.features import (
     CANOPY_FEATURES,
@@ -43,6 +45,7 @@ from cropsight.weeding.features import (
 from cropsight.weeding.leaves import leaf_gradient, segment_leaves
 from cropsight.weeding.overlay import draw_weeding_overlay
 from cropsight.weeding.pipeline import WeedingPipeline, merge_crop_pieces, process_weeding
+from cropsight.weeding.planting import CropRows, fit_crop_rows
 from cropsight.weeding.preprocess import preprocess_depth, register_colour_to_depth
 from cropsight.weeding.result import Plant, WeedingResult, observation_records
 from cropsight.weeding.segmentation import Segmentation, segment_vegetation
@@ -88,7 +91,8 @@ __all__ = [
     "draw_weeding_overlay", "DAT_BINS", "scene_colour_model", "scene_training_set",
     "VeinBranches", "ridge_strength", "vein_branches", "PrimaryVeins", "primary_veins",
     "leaf_axes",
-    "footprint_stems", "canopy_top_stems", "DEFAULT_CROPS", "default_classifier",
+    "footprint_stems", "canopy_top_stems", "regroup_at_crowns", "PlantingPriorConfig",
+    "CropRows", "fit_crop_rows", "DEFAULT_CROPS", "default_classifier",
     "save_classifier",
     "train_default_classifier", "plant_matrix", "labelled_training_set", "plant_label_image",
     "scene_feature_sets", "labelled_feature_sets", "two_layer_comparison",

@@ -18,6 +18,7 @@ __all__ = [
     "VeinConfig",
     "StemRefineConfig",
     "ClassifierConfig",
+    "PlantingPriorConfig",
     "ToolConfig",
     "WeedingConfig",
     "SegmentationMode",
@@ -196,6 +197,30 @@ class ExtractionConfig(StageConfig):
         "planting grid puts crops farther apart: 0.3 m in 003_'s beds), m; the biggest piece "
         "seeds each plant, the others join the nearest seed; None = no merging",
     )
+    crown_regroup: bool = Field(
+        True,
+        description="the pixels of the plants called crop are regrouped around crowns "
+        "(smoothed-height maxima at least crop_spacing_m apart), one plant per crown: the "
+        "pieces of a crop whose leaves part at thin petioles join, touching crops part "
+        "(instead of joining pieces closer than crop_spacing_m); needs crop_spacing_m and a "
+        "classifier",
+    )
+    crown_iterations: int = Field(
+        2, ge=0, description="crown regrouping: times each crown seed moves to the centroid "
+        "of the highest stem_top_share of its pixels before the final assignment",
+    )
+    crown_reach_m: float = Field(
+        0.3, gt=0, description="crop pixels farther than this from every crown keep their "
+        "own plant, m (the largest canopy radius expected: 003_ broccoli at 23-27 DAT)",
+    )
+    crown_sigma_m: float = Field(
+        0.03, gt=0, description="crown seeds: Gaussian σ smoothing the height map, m"
+    )
+    crown_height_share: float = Field(
+        0.7, gt=0, le=1,
+        description="crown seeds: a maximum must reach this share of its plant's highest "
+        "smoothed height (the outer leaves of a rosette peak at about half of it)",
+    )
     assign_radius_ratio: float = Field(
         1.6, gt=0,
         description="vegetation farther than this × canopy radius from every stem becomes its "
@@ -301,6 +326,25 @@ class ClassifierConfig(StageConfig):
     seed: int = Field(0, description="seed of the classifier and the CV split")
 
 
+class PlantingPriorConfig(StageConfig):
+    """Crops are planted on straight rows: "crop" plants far from every row are weeds."""
+
+    enabled: bool = Field(
+        False, description="reject crop detections farther than row_tolerance_m from every "
+        "row fitted to the frame's crop stems (off: a view with fewer than min_row_crops "
+        "crops of a row, or crops not in rows, would lose them)",
+    )
+    row_tolerance_m: float = Field(
+        0.06, gt=0, description="largest distance of a crop stem from its row line, m "
+        "(planting jitter plus stem error)",
+    )
+    min_row_crops: int = Field(
+        3, ge=3, description="crop stems a line needs to be a row (fewer crops in a frame: "
+        "no rows, nothing rejected)",
+    )
+    max_rows: int = Field(4, ge=1, description="rows fitted per frame at most")
+
+
 class ToolConfig(StageConfig):
     """The weeding tool: where it sits and how far the machine moves before it acts."""
 
@@ -326,6 +370,10 @@ class WeedingConfig(StageConfig):
     veins: VeinConfig = Field(default_factory=VeinConfig, description="§3.4.3")
     refine: StemRefineConfig = Field(default_factory=StemRefineConfig, description="§3.5")
     classifier: ClassifierConfig = Field(default_factory=ClassifierConfig, description="§3.6")
+    planting: PlantingPriorConfig = Field(
+        default_factory=PlantingPriorConfig, description="crop-row prior (crops off the rows "
+        "are weeds)",
+    )
     tool: ToolConfig = Field(default_factory=ToolConfig, description="tool frame and latency")
     refine_stems: bool = Field(
         False, description="move stems by the vein IRLS of 003_ §3.5 (off: on the synthetic "

@@ -27,6 +27,7 @@ __all__ = [
     "above_ground_map",
     "mexican_hat_responses",
     "extract_plants",
+    "regroup_at_crowns",
 ]
 
 
@@ -302,3 +303,158 @@ def extract_plants(
                               np.bincount(ids, rr, all_stems.shape[0] + 1)[1:] / n], axis=1)
     return PlantExtraction(labels, all_stems, all_radius[alive], all_resp[alive],
                            from_wavelet[alive], comp)
+
+
+
+def regroup_at_crowns(
+    labels: np.ndarray, height_map: np.ndarray, grouped: np.ndarray, pixel_size_m: float,
+    min_separation_m: float, config: ExtractionConfig | None = None,
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Regroup the pixels of some plants (the crops) around their crowns: one plant each.
+
+    Args:
+        labels: (H, W) int32 plant k + 1 (0 = none), K plants; height_map: (H, W) float32 m
+        above the ground; grouped: (K,) bool, the plants to regroup (those called crop);
+        pixel_size_m: ground size of one pixel, m; min_separation_m: two crowns closer than
+        this are one plant (the planting distance), m.
+
+    A rosette's crown (its youngest, highest leaves) stands over the stem, while its long
+    outer leaves part from it at thin, low petioles (several pieces for one plant) and
+    reach into the neighbour's canopy (one piece for two plants). Crowns are the maxima of
+    the grouped pixels' height map smoothed by a Gaussian of ``crown_sigma_m``, taken
+    highest first, none within ``min_separation_m`` of a higher one, each reaching
+    ``crown_height_share`` of the highest crown within twice that distance (an outer
+    leaf's bulge is about half the plant's height). Each seed then moves
+    ``crown_iterations`` times to the centroid of the highest ``stem_top_share`` of the
+    pixels nearest to it (seeds that come closer than the separation merge). Every grouped
+    pixel within
+    ``crown_reach_m`` of a crown joins its nearest crown, and so do the other pixels of a
+    plant that has such pixels; the other plants keep theirs.
+    Returns (H, W) labels, plants 1..K' (the N crowns first, then the other plants in their
+    order), (K',) for each new plant the old plant 0..K-1 whose row it takes (a crown: the
+    plant under its seed), and N.
+    """
+    cfg = config if config is not None else ExtractionConfig()
+    if labels.shape != height_map.shape:
+        raise InputError(f"labels {labels.shape} and height map {height_map.shape} must match")
+    if not (math.isfinite(pixel_size_m) and pixel_size_m > 0 and min_separation_m > 0):
+        raise InputError(f"pixel_size_m ({pixel_size_m}) and min_separation_m "
+                         f"({min_separation_m}) must be positive metres")
+    grp = np.asarray(grouped, bool).ravel()
+    k = grp.size
+    if labels.size and int(labels.max()) > k:
+        raise InputError(f"labels hold plant {int(labels.max())} but grouped has {k}")
+    allowed = np.concatenate([[False], grp])
+    mask = allowed[labels]
+    if not mask.any():
+        return labels, np.arange(k), 0
+    # the crown map on a grid coarse enough for a few pixels per crown σ
+    sigma_px = cfg.crown_sigma_m / pixel_size_m
+    f = max(1, int(sigma_px // cfg.min_scale_px))
+    h, w = labels.shape
+    gh, gw = -(-h // f), -(-w // f)
+    hm = np.where(mask, height_map, np.float32(0)).astype(np.float32)
+    if f > 1:
+        hm = np.pad(hm, ((0, gh * f - h), (0, gw * f - w)))
+        coarse = hm.reshape(gh, f, gw, f).max(axis=(1, 3))
+        cmask = np.pad(mask, ((0, gh * f - h), (0, gw * f - w))).reshape(
+            gh, f, gw, f).any(axis=(1, 3))
+    else:
+        coarse, cmask = hm, mask
+    smooth = cv2.GaussianBlur(coarse, (0, 0), sigma_px / f)
+    peaks = cmask & (smooth >= ndimage.maximum_filter(smooth, size=3)) & (smooth > 0)
+    pr, pc = np.nonzero(peaks)
+    order = np.argsort(-smooth[pr, pc], kind="stable")
+    pr, pc, val = pr[order], pc[order], smooth[pr, pc][order]
+    sep = min_separation_m / (pixel_size_m * f)
+    kept: list[int] = []
+    for i in range(pr.size):  # greedy over the few maxima, highest first
+        if kept:
+            kk = np.asarray(kept)
+            d = np.hypot(pr[kk] - pr[i], pc[kk] - pc[i])
+            if np.any(d < sep) or np.any((d < 2 * sep) & (
+                    val[i] < cfg.crown_height_share * val[kk])):
+                continue
+        kept.append(i)
+    kk = np.asarray(kept, np.intp)
+    seeds = np.stack([pr[kk], pc[kk]], axis=1)
+    reach = cfg.crown_reach_m / (pixel_size_m * f)
+    crown, dist = _nearest_seed(seeds, (gh, gw))
+    for _ in range(cfg.crown_iterations):  # seeds move to the crown of their pixels
+        seeds = _crown_centres(crown, coarse, cmask & (dist <= reach), seeds.shape[0],
+                               cfg.stem_top_share, seeds)
+        # seeds that converged closer than the separation are one crown (the first, higher)
+        d = np.hypot(*(seeds[:, None, :] - seeds[None, :, :]).transpose(2, 0, 1))
+        close = np.triu(d < sep, 1).any(axis=0)
+        seeds = seeds[~close]
+        crown, dist = _nearest_seed(seeds, (gh, gw))
+    rows = np.minimum(np.arange(h) // f, gh - 1)
+    cols = np.minimum(np.arange(w) // f, gw - 1)
+    near = (dist <= reach)[rows[:, None], cols[None, :]]
+    full_crown = crown[rows[:, None], cols[None, :]]
+    joins = mask & near
+    # a plant with some pixels at a crown follows it whole (its far leaf tips too)
+    partly = np.zeros(k + 1, bool)
+    partly[np.unique(labels[joins])] = True
+    joins = mask & (near | partly[labels])
+    # crowns that won no pixel are dropped; crowns renumbered 1..N
+    n_seeds = seeds.shape[0]
+    won = np.bincount(full_crown[joins], minlength=n_seeds + 1) > 0
+    won[0] = False
+    crown_id = np.zeros(n_seeds + 1, np.int32)
+    crown_id[won] = np.arange(1, int(won.sum()) + 1)
+    n = int(won.sum())
+    # the other plants (and grouped pixels out of reach) keep their plant, renumbered
+    rest = np.where(joins, 0, labels)
+    alive = np.zeros(k + 1, bool)
+    alive[np.unique(rest)] = True
+    alive[0] = False
+    renumber = np.zeros(k + 1, np.int32)
+    renumber[alive] = n + 1 + np.arange(int(alive.sum()))
+    new_crown = crown_id[full_crown]
+    out = np.where(joins, new_crown, renumber[rest]).astype(np.int32)
+    # each crown takes the row of the old plant with most of its pixels
+    pairs = np.bincount(new_crown[joins] * (k + 1) + labels[joins],
+                        minlength=(n + 1) * (k + 1)).reshape(n + 1, k + 1)
+    seed_plant = pairs[1:, 1:].argmax(axis=1)
+    source = np.concatenate([seed_plant, np.flatnonzero(alive[1:])]).astype(np.intp)
+    return out, source, n
+
+
+def _nearest_seed(seeds: np.ndarray, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """(H, W) index 1..N of the nearest of the (N, 2) integer (row, col) seeds and the
+    distance to it, px (exact Euclidean distance transform; a repeated seed wins nothing)."""
+    src = np.ones(shape, np.uint8)
+    src[seeds[:, 0], seeds[:, 1]] = 0
+    dist, lab = cv2.distanceTransformWithLabels(src, cv2.DIST_L2, cv2.DIST_MASK_PRECISE,
+                                                labelType=cv2.DIST_LABEL_PIXEL)
+    # label j (1-based): the j-th seed cell in scan order; the first seed listed on it wins
+    cell = seeds[:, 0] * shape[1] + seeds[:, 1]
+    uniq, first = np.unique(cell, return_index=True)  # np.unique sorts = scan order
+    which = np.zeros(uniq.size + 1, np.int32)
+    which[1:] = first + 1
+    return which[lab], dist
+
+
+def _crown_centres(crown: np.ndarray, height: np.ndarray, cells: np.ndarray, n: int,
+                   top_share: float, seeds: np.ndarray) -> np.ndarray:
+    """(N, 2) integer (row, col): the centroid of each crown's ``top_share`` highest cells
+    (a crown without cells keeps its seed)."""
+    ids = crown[cells]
+    rr, cc = np.nonzero(cells)
+    hv = height[cells]
+    order = np.lexsort((hv, ids))
+    count = np.bincount(ids, minlength=n + 1)
+    start = np.concatenate([[0], np.cumsum(count)[:-1]])
+    rank = np.empty(ids.size, np.int64)
+    rank[order] = np.arange(ids.size) - start[ids[order]]
+    top = rank >= np.floor((1.0 - top_share) * count[ids])
+    m = np.bincount(ids[top], minlength=n + 1)[1:].astype(float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r = np.bincount(ids[top], rr[top], minlength=n + 1)[1:] / m
+        c = np.bincount(ids[top], cc[top], minlength=n + 1)[1:] / m
+    out = seeds.copy()
+    ok = m > 0
+    out[ok, 0] = np.clip(np.rint(r[ok]), 0, height.shape[0] - 1).astype(int)
+    out[ok, 1] = np.clip(np.rint(c[ok]), 0, height.shape[1] - 1).astype(int)
+    return out

@@ -15,7 +15,8 @@ from cropsight.errors import ConfigError, InputError
 from cropsight.vision.colour_logistic import ColourLogisticModel
 from cropsight.vision.indices import check_rgb
 from cropsight.weeding.config import WeedingConfig
-from cropsight.weeding.extraction import above_ground_map, extract_plants
+from cropsight.weeding.extraction import above_ground_map, extract_plants, regroup_at_crowns
+from cropsight.weeding.planting import fit_crop_rows
 from cropsight.weeding.preprocess import preprocess_depth, register_colour_to_depth
 from cropsight.weeding.result import Plant, WeedingResult
 from cropsight.weeding.segmentation import segment_vegetation
@@ -122,7 +123,8 @@ class WeedingPipeline:
         if ext.count == 0:
             return self._fail(frame.t_s, "no plants: no vegetation above the ground", t0,
                               **common)
-        plants, features = self._plants(ext, seg, hmap, cloud, camera, pixel_m, rgb)
+        plants, features, labels = self._plants(ext, seg, hmap, cloud, camera, pixel_m, rgb)
+        common["labels"] = labels  # after crop pieces were joined or regrouped
         if features is not None:
             common.update(features=features, leaf_labels=features.leaf_labels)
         reason = seg.reason
@@ -132,7 +134,8 @@ class WeedingPipeline:
         return WeedingResult(t_s=frame.t_s, ok=ok, reason=reason, plants=tuple(plants),
                              process_time_s=time.perf_counter() - t0, **common)
 
-    def _plants(self, ext, seg, hmap, cloud, camera, pixel_m, rgb) -> list[Plant]:
+    def _plants(self, ext, seg, hmap, cloud, camera, pixel_m, rgb):
+        """Plants, their features (or None) and the (H, W) plant labels they refer to."""
         cfg = self.config
         k = ext.count
         lab = ext.labels
@@ -149,14 +152,25 @@ class WeedingPipeline:
             leaf_counts = features.leaf_counts
         ground = seg.ground
         prob = np.full(k, np.nan)
+        origin = np.arange(k)  # each plant's row in ext after merging / splitting
         if self.classifier is not None and features is not None:
             prob = self.classifier.predict_proba(features)
             spacing = cfg.extraction.crop_spacing_m
-            if spacing is not None:
+            crop = prob > cfg.classifier.crop_threshold
+            if spacing is not None and cfg.extraction.crown_regroup:
+                lab, source, n_crowns = regroup_at_crowns(lab, hmap, crop, pixel_m, spacing,
+                                                          cfg.extraction)
+                crowns = np.arange(source.size) < n_crowns
+                features = _split_features(features, source, crowns)
+                prob, leaf_counts, k = prob[source], features.leaf_counts, source.size
+                refined = refined[source] & ~crowns
+                origin = origin[source]
+                stems_px = np.where(crowns[:, None], _image_centroids(lab, k),
+                                    stems_px[source])
+            elif spacing is not None:
                 owner = merge_crop_pieces(
                     stems_to_ground(stems_px, camera, ground), np.bincount(
-                        lab.ravel(), minlength=k + 1)[1:], prob > cfg.classifier.crop_threshold,
-                    spacing)
+                        lab.ravel(), minlength=k + 1)[1:], crop, spacing)
                 seed, group = np.unique(owner, return_inverse=True)
                 if seed.size < k:  # some pieces joined: relabel, keep the seeds' rows
                     lab = np.concatenate([[0], group + 1]).astype(np.int32)[lab]
@@ -165,11 +179,9 @@ class WeedingPipeline:
                     prob, leaf_counts, k = prob[seed], features.leaf_counts, seed.size
                     refined = features.refined & ~joined
                     # a joined plant cut by the view keeps the image centroid of its pieces
-                    rr, cc = np.nonzero(lab)
-                    n = np.maximum(np.bincount(lab[rr, cc], minlength=k + 1)[1:], 1)
-                    centroid = np.stack([np.bincount(lab[rr, cc], cc, k + 1)[1:] / n,
-                                         np.bincount(lab[rr, cc], rr, k + 1)[1:] / n], axis=1)
+                    centroid = _image_centroids(lab, k)
                     stems_px = np.where(joined[:, None], centroid, features.stems_px)
+                    origin = seed
         on = lab > 0
         plant_ids, plant_h = lab[on], hmap[on]
         area_px = np.bincount(plant_ids, minlength=k + 1)[1:]
@@ -206,7 +218,11 @@ class WeedingPipeline:
                 radius[i] = cv2.minEnclosingCircle(pts.astype(np.float32))[1]
         is_crop: list[bool | None] = [None] * k
         if self.classifier is not None and features is not None:
-            is_crop = [bool(p > cfg.classifier.crop_threshold) for p in prob]
+            crop = prob > cfg.classifier.crop_threshold
+            if cfg.planting.enabled and crop.any():  # crops off every row are weeds
+                idx = np.flatnonzero(crop)
+                crop[idx[~fit_crop_rows(p_ground[idx, :2], cfg.planting).on_row]] = False
+            is_crop = [bool(c) for c in crop]
         out = []
         for i in range(k):
             out.append(Plant(
@@ -217,10 +233,10 @@ class WeedingPipeline:
                 tool_x_mm=float(p_tool[i, 0] * _M_TO_MM), tool_y_mm=float(p_tool[i, 1] * _M_TO_MM),
                 canopy_height_m=float(hmax[i]), canopy_radius_m=float(radius[i]),
                 area_m2=float(area_px[i] * pixel_m * pixel_m), leaf_count=int(leaf_counts[i]),
-                refined=bool(refined[i]), from_wavelet=bool(ext.from_wavelet[i]),
+                refined=bool(refined[i]), from_wavelet=bool(ext.from_wavelet[origin[i]]),
                 area_px=int(area_px[i]),
             ))
-        return out, features
+        return out, features, lab
 
 
 def merge_crop_pieces(stems_ground_m: np.ndarray, area_px: np.ndarray, is_crop: np.ndarray,
@@ -251,6 +267,35 @@ def merge_crop_pieces(stems_ground_m: np.ndarray, area_px: np.ndarray, is_crop: 
         for i in order:
             owner[i] = s[np.argmin(np.hypot(*(xy[s] - xy[i]).T))]
     return owner
+
+
+def _image_centroids(labels: np.ndarray, count: int) -> np.ndarray:
+    """(K, 2) image centroid (u, v) of plants 1..K of ``labels``, px (NaN when empty)."""
+    rr, cc = np.nonzero(labels)
+    ids = labels[rr, cc]
+    n = np.bincount(ids, minlength=count + 1)[1:count + 1].astype(float)
+    n[n == 0] = np.nan
+    return np.stack([np.bincount(ids, cc, count + 1)[1:count + 1] / n,
+                     np.bincount(ids, rr, count + 1)[1:count + 1] / n], axis=1)
+
+
+def _split_features(features, source: np.ndarray, crowns: np.ndarray):
+    """PlantFeatures after the crown regrouping: each new plant takes the canopy and matrix
+    rows of its source plant (the classifier has spoken for it); the leaves go to the first
+    new plant that took their plant's row (−1 when none did) and are counted there."""
+    import dataclasses
+
+    first = np.full(features.matrix.shape[0], -1)
+    order = np.arange(source.size)[::-1]
+    first[source[order]] = order
+    leaf_plant = first[features.leaf_plant] if features.leaf_plant.size else (
+        features.leaf_plant)
+    counts = np.bincount(leaf_plant[leaf_plant >= 0], minlength=source.size) if (
+        leaf_plant.size) else np.zeros(source.size, int)
+    return dataclasses.replace(
+        features, canopy=features.canopy[source], matrix=features.matrix[source],
+        stems_px=features.stems_px[source], refined=features.refined[source] & ~crowns,
+        leaf_counts=counts.astype(int), leaf_plant=leaf_plant)
 
 
 def _merged_features(features, group: np.ndarray, seed: np.ndarray):
