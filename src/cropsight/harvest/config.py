@@ -309,7 +309,7 @@ class HeightConfig(StageConfig):
     terrain_slope: bool = Field(
         True,
         description="measure heights above a terrain plane through the ground origin whose "
-        "slope is fitted to the harvested side (stubble/soil) and tracked over the run, "
+        "slope is fitted to the harvested side (stubble/soil), per frame (terrain_gain_ratio), "
         "instead of above the level (gravity) plane: the ROI lies 2-3.5 m ahead, where a 1 % "
         "slope alone lifts the ground by 2-3.5 cm",
     )
@@ -347,12 +347,14 @@ class HeightConfig(StageConfig):
         "residuals; crop tops misclassified as stubble and mismatches get weight 0",
     )
     terrain_gain_ratio: float = Field(
-        0.1, gt=0, le=1,
+        1.0, gt=0, le=1,
         description="least weight of a new frame's slope in the run's estimate (a running "
-        "mean until its weight falls to this, then an exponential average). One frame's fit "
-        "follows the local undulation under the stubble (std 0.9-1.5 % on the synthetic "
-        "fields, 3 cm bumps over 1.5-3 m, even from exact depth); the run's average follows "
-        "the field's slope",
+        "mean until its weight falls to this, then an exponential average; 1 = each frame's "
+        "own fit, the run's last good fit only where a frame's fit fails). The fit is made "
+        "in the IMU-levelled frame, so it holds the frame's attitude error (IMU noise, "
+        "bumps) besides the terrain, and that changes from frame to frame: on 3 synthetic "
+        "recordings × 8 frames (SGBM 0.75) the cell height error is 3.96 cm with 1 and "
+        "4.41 cm with 0.1 (the slope averaged over the run)",
     )
     terrain_prior_frames_count: int = Field(
         0, ge=0,
