@@ -232,6 +232,18 @@ def _window_intrinsics(intrinsics: Intrinsics, window) -> Intrinsics:
                       u1 - u0, v1 - v0)
 
 
+def _check_depth(depth: np.ndarray, intrinsics: Intrinsics, mask: np.ndarray | None,
+                 mask_name: str) -> None:
+    """InputError unless ``depth`` is (H, W) float32 m of the camera's size and ``mask``
+    (None allowed) has its shape."""
+    if not isinstance(depth, np.ndarray) or depth.ndim != 2 or depth.dtype != np.float32:
+        raise InputError("depth must be an (H, W) float32 array of metres (NaN = none)")
+    if depth.shape != intrinsics.shape:
+        raise InputError(f"depth is {depth.shape[::-1]} but the camera is {intrinsics.size}")
+    if mask is not None and mask.shape != depth.shape:
+        raise InputError(f"{mask_name} mask {mask.shape} differs from depth {depth.shape}")
+
+
 def _failed(reason, origin, cell, in_roi, up_source, points=0) -> CropHeightGrid:
     nan = np.full(in_roi.shape, np.nan)
     return CropHeightGrid(False, reason, origin, cell, in_roi, np.zeros(in_roi.shape, np.int64),
@@ -261,12 +273,7 @@ def crop_height_grid(
     are measured vertically above it (for slopes of a few % the vertical and the plane
     normal differ by < 0.1 % of the height).
     """
-    if not isinstance(depth, np.ndarray) or depth.ndim != 2 or depth.dtype != np.float32:
-        raise InputError("depth must be an (H, W) float32 array of metres (NaN = none)")
-    if depth.shape != intrinsics.shape:
-        raise InputError(f"depth is {depth.shape[::-1]} but the camera is {intrinsics.size}")
-    if unharvested is not None and unharvested.shape != depth.shape:
-        raise InputError(f"unharvested mask {unharvested.shape} differs from depth {depth.shape}")
+    _check_depth(depth, intrinsics, unharvested, "unharvested")
     T = check_transform(T_ground_camera, "T_ground_camera")
     origin, shape, in_roi = _strip_grid(strip, config)
     s = config.cell_m
@@ -448,12 +455,7 @@ def terrain_slope(
     (``T_ground_camera``) and take only the slope. ok=False (with the reason) when too few
     points or an implausibly steep fit.
     """
-    if not isinstance(depth, np.ndarray) or depth.ndim != 2 or depth.dtype != np.float32:
-        raise InputError("depth must be an (H, W) float32 array of metres (NaN = none)")
-    if depth.shape != intrinsics.shape:
-        raise InputError(f"depth is {depth.shape[::-1]} but the camera is {intrinsics.size}")
-    if harvested is not None and harvested.shape != depth.shape:
-        raise InputError(f"harvested mask {harvested.shape} differs from depth {depth.shape}")
+    _check_depth(depth, intrinsics, harvested, "harvested")
     T = check_transform(T_ground_camera, "T_ground_camera")
     lo, hi = config.terrain_across_m
     window = strip_pixel_window(intrinsics, T, strip, (-hi, -lo), config.terrain_y_m,
