@@ -8,6 +8,7 @@ import pytest
 from cropsight.errors import InputError
 from cropsight.eval.metrics import CrbdGroundTruth, crbd_gt_rows, crda_crbd, read_crbd_gt
 from cropsight.rows import RowLinesConfig, detect_row_lines, naive_row_lines
+from cropsight.rows.row_lines import _parabola_offset
 
 H, W = 120, 160
 
@@ -54,6 +55,28 @@ def test_detect_row_lines_recovers_known_rows(pattern):
     assert central.size >= 2 and bottom.size >= central.size
     assert np.abs(bottom[:, None] - central[None, :]).min(axis=0).max() < 1e-9
     assert len(lines.polylines()) == 3 and len(lines.polylines(visible=True)) >= 5
+
+
+def test_detect_row_lines_quadratic_spacing():
+    """Spacing curved in v (lens distortion): the quadratic d(v) fit follows it."""
+    v = np.arange(H, dtype=np.float64)
+    c, d = np.full(H, -4.0), 18.0 + 0.2 * v + 0.003 * v ** 2
+    lines = detect_row_lines(_rows_image(c, d))
+    assert lines.ok
+    assert np.abs(lines.spacing_px - d).max() < 1.5
+    line_fit = detect_row_lines(_rows_image(c, d), RowLinesConfig(spacing_degree=1))
+    assert np.abs(line_fit.spacing_px - d).max() > np.abs(lines.spacing_px - d).max()
+
+
+def test_parabola_offset_exact_vertex():
+    """Scores on a parabola with its vertex at x0 (steps from the centre) give x0; a centre
+    that is not a maximum gives 0."""
+    x0 = np.array([-0.4, -0.1, 0.0, 0.25, 0.45])
+    score = lambda x: 1.0 - 2.0 * (x - x0) ** 2  # noqa: E731
+    np.testing.assert_allclose(_parabola_offset(score(-1.0), score(0.0), score(1.0)), x0,
+                               atol=1e-12)
+    assert _parabola_offset(np.array([2.0]), np.array([1.0]), np.array([0.5]))[0] == 0.0
+    assert _parabola_offset(np.array([1.0]), np.array([1.0]), np.array([1.0]))[0] == 0.0
 
 
 def test_naive_row_lines_follows_straight_rows():
@@ -110,6 +133,6 @@ def test_crbd_crda(dataset):
         rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
         ours.append(crda_crbd(detect_row_lines(rgb).u_px, gt))
         naive.append(crda_crbd(naive_row_lines(rgb).u_px, gt))
-    # measured on these 36 images: ours 0.755, naive 0.518 (all 141: ours 0.773, naive 0.521)
-    assert np.mean(ours) > 0.72
+    # measured on these 36 images: ours 0.772, naive 0.518 (all 141: ours 0.791, naive 0.521)
+    assert np.mean(ours) > 0.74
     assert np.mean(ours) > np.mean(naive) + 0.1

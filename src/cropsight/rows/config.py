@@ -302,6 +302,11 @@ class RowLinesConfig(StageConfig):
     smoothing_degree: int = Field(
         3, ge=1, le=5, description="polynomial degree of the row-centre fit u(v), per row"
     )
+    spacing_degree: int = Field(
+        2, ge=1, le=3, description="polynomial degree of the row-spacing fit d(v) (1 = flat "
+        "ground and an ideal lens; 2 absorbs lens distortion and uneven ground: CRBD first "
+        "half CRDA 0.798 with 1, 0.814 with 2), count"
+    )
     min_profile_energy_ratio: float = Field(
         0.02, ge=0, description="rows whose green share is below this carry no row, ratio"
     )

@@ -3,8 +3,8 @@
 Parallel, equally spaced rows on flat ground cross every image row at
 ``u = W/2 + c(v) + k·d(v)`` (the CRBD model of Vidović, Cupec & Hocenski, "Crop row
 detection by global energy minimization", Pattern Recognition 55, 2016), straight or
-curved, with the spacing d linear in v (perspective). :func:`detect_row_lines` follows
-that paper's scheme:
+curved, with the spacing d linear in v for flat ground seen through an ideal lens.
+:func:`detect_row_lines` follows that paper's scheme:
 
 1. vegetation: excess green above its Otsu threshold, averaged over horizontal bands of
    ``band_px`` image rows → one (W,) profile per band, mean removed;
@@ -18,8 +18,13 @@ that paper's scheme:
 3. the globally best smooth path (d(b), c(b)) over all bands by dynamic programming
    from the bottom band up, with a quadratic penalty on the change of spacing and phase
    (vectorised over the states: one gather per band);
-4. c is unwrapped along the path (one physical row keeps its k), d(v) fitted as a line,
-   c(v) as a weighted polynomial; the rows k nearest the centre are reported.
+4. each band's (d, c) refined between grid states by a parabola through its score and
+   the neighbouring states (the spacing grid is ~7 % per step, coarse for the 10 %-of-d
+   CRBD tolerance);
+5. c is unwrapped along the path (one physical row keeps its k), d(v) fitted as a
+   weighted quadratic (CRBD's spacing is not linear in v: lens distortion, uneven
+   ground; a line scored 0.798 → quadratic 0.814 on the first half), c(v) as a weighted
+   polynomial; the rows k nearest the centre are reported.
 
 :func:`naive_row_lines` is the fair naive baseline: excess-green column profiles per
 horizontal band, peaks tracked from the bottom band up (see its docstring).
@@ -181,6 +186,33 @@ def _best_path(score: np.ndarray, src: np.ndarray, cost: np.ndarray) -> np.ndarr
     return path
 
 
+def _parabola_offset(left: np.ndarray, centre: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """Vertex of the parabola through three equally spaced scores, in steps from the
+    centre (−0.5..0.5; 0 where the centre is not a strict maximum)."""
+    curvature = left - 2.0 * centre + right
+    peak = (curvature < 0) & (centre >= left) & (centre >= right)
+    offset = 0.5 * (left - right) / np.where(peak, curvature, -1.0)
+    return np.where(peak, np.clip(offset, -0.5, 0.5), 0.0)
+
+
+def _sub_bin_states(score: np.ndarray, path: np.ndarray, log_d: np.ndarray,
+                    phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Spacing d (B,) px and phase offset c (B,) px of the DP path refined between the
+    grid states: a parabola through each band's score and its two neighbours in log d
+    (not at the ends of the grid) and in phase (circular)."""
+    n_b, n_d, n_phi = score.shape
+    bands = np.arange(n_b)
+    i_d, i_phi = path // n_phi, path % n_phi
+    centre = score[bands, i_d, i_phi]
+    inner = (i_d > 0) & (i_d < n_d - 1)
+    d_lo, d_hi = np.maximum(i_d - 1, 0), np.minimum(i_d + 1, n_d - 1)
+    d_step = _parabola_offset(score[bands, d_lo, i_phi], centre, score[bands, d_hi, i_phi])
+    d_band = np.exp(log_d[i_d] + np.where(inner, d_step, 0.0) * (log_d[1] - log_d[0]))
+    phi_step = _parabola_offset(score[bands, i_d, (i_phi - 1) % n_phi], centre,
+                                score[bands, i_d, (i_phi + 1) % n_phi])
+    return d_band, (phase[i_phi] + phi_step / n_phi) * d_band
+
+
 def detect_row_lines(rgb: np.ndarray, config: RowLinesConfig | None = None) -> RowLines:
     """Detect the crop rows of an (H, W, 3) uint8 RGB image (see the module docstring):
     the ``config.count`` rows nearest the image centre in ``u_px`` and every visible row
@@ -232,8 +264,7 @@ def detect_row_lines(rgb: np.ndarray, config: RowLinesConfig | None = None) -> R
     if mean_score < config.min_mean_score:
         return _failed(h, config.count, f"no periodic row pattern: mean correlation "
                        f"{mean_score:.2f} below {config.min_mean_score}")
-    d_band = d[path // n_phi]
-    c_band = phase[path % n_phi] * d_band
+    d_band, c_band = _sub_bin_states(score, path, np.log(d), phase)
     # unwrap from the bottom up: the same physical row keeps its k
     for b in range(n_b - 2, -1, -1):
         c_band[b] += np.round((c_band[b + 1] - c_band[b]) / d_band[b]) * d_band[b]
@@ -242,8 +273,8 @@ def detect_row_lines(rgb: np.ndarray, config: RowLinesConfig | None = None) -> R
     v_all = np.arange(h, dtype=np.float64)
     first = int(np.floor(v_band[0] - (config.band_px - 1) / 2.0))
     v_out = v_all[first:]
-    d_fit = np.polyval(np.polyfit(v_band, d_band, 1, w=weight), v_out)
-    d_fit = np.maximum(d_fit, 1.0)
+    d_poly = np.polyfit((v_band - v_mean) / v_scale, d_band, config.spacing_degree, w=weight)
+    d_fit = np.maximum(np.polyval(d_poly, (v_out - v_mean) / v_scale), 1.0)
     c_poly = np.polyfit((v_band - v_mean) / v_scale, c_band, config.smoothing_degree, w=weight)
     c_fit = np.polyval(c_poly, (v_out - v_mean) / v_scale)
     # the central row: the k whose bottom-row column is nearest the image centre
