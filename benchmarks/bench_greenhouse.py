@@ -157,10 +157,11 @@ def _peese() -> None:
     if not root.is_dir():
         print("peese-lettuce-rgbd not found: real 640x480 series skipped")
         return
-    from test_local_and_series import LETTUCE  # the tests' configuration of this series
-
     from cropsight.camera import Intrinsics
+    from cropsight.greenhouse import LettuceRaftsConfig
     from cropsight.greenhouse.series import find_series, read_frame
+
+    LETTUCE = LettuceRaftsConfig()
 
     cam = Intrinsics(385.0, 385.0, 319.5, 239.5, 640, 480)  # assumed, as in the tests
     frames = [read_frame(i, cam) for i in find_series([root])]

@@ -278,6 +278,7 @@ def _weeding_labelled_frames(images: str | None, labels: str | None):
 CONFIGS["sync"] = "cropsight.sources.sync:SyncConfig"
 CONFIGS["rows"] = "cropsight.rows.config:RowsConfig"
 CONFIGS["greenhouse"] = "cropsight.greenhouse.config:GreenhouseConfig"
+CONFIGS["greenhouse-lettuce-rafts"] = "cropsight.greenhouse.config:LettuceRaftsConfig"
 
 
 def _format_rate(rate_hz: float) -> str:

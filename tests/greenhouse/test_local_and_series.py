@@ -22,7 +22,7 @@ from cropsight.greenhouse import (
     process,
     track_growth,
 )
-from cropsight.greenhouse.config import GrowthConfig, PotConfig
+from cropsight.greenhouse.config import GrowthConfig, LettuceRaftsConfig, PotConfig
 from cropsight.greenhouse.height import local_ground, local_references
 from cropsight.greenhouse.pots import label_plants
 from cropsight.greenhouse.series import find_series, parse_stamp_s
@@ -165,16 +165,7 @@ def test_growth_command_errors(tmp_path):
     assert r.exit_code == 2 and "no depth PNG" in " ".join(r.output.split())
 
 
-LETTUCE = GreenhouseConfig().replace(
-    segmentation={"hue_min_ratio": 0.9, "hue_max_ratio": 0.45, "saturation_min_ratio": 0.3,
-                  "max_height_m": 0.4},
-    height={"reference": "local"},
-    pots={"min_area_m2": 0.002, "max_single_area_m2": 0.15, "split_touching": True,
-          "split_min_distance_m": 0.07, "split_plant_ratio": 0.5, "fragment_area_ratio": 0.3,
-          "merge_gap_m": 0.03, "min_half_width_m": 0.015},
-    growth={"match_in": "image"},
-    image_roi_ratio=(0.0, 0.16, 1.0, 0.9),
-)
+LETTUCE = LettuceRaftsConfig()  # the shipped preset for the PEESE-like lettuce rafts
 
 
 def test_real_lettuce_grows(dataset):

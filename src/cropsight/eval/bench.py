@@ -79,15 +79,6 @@ PAPER = {
 PEESE_INTRINSICS = dict(fx=385.0, fy=385.0, cx=319.5, cy=239.5, width=640, height=480)
 #: PEESE lettuce bed: the greenhouse app set for a hydroponic lettuce bed seen from ~2 m
 #: (green hue range, local bed reference, touching heads split) — tests/greenhouse's setting
-PEESE_GREENHOUSE = {
-    "segmentation": {"hue_min_ratio": 0.9, "hue_max_ratio": 0.45, "saturation_min_ratio": 0.3,
-                     "max_height_m": 0.4},
-    "height": {"reference": "local"},
-    "pots": {"min_area_m2": 0.002, "max_single_area_m2": 0.08, "split_touching": True,
-             "split_min_distance_m": 0.07},
-    "growth": {"match_in": "image"},
-    "image_roi_ratio": (0.0, 0.16, 1.0, 0.85),
-}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -427,11 +418,11 @@ def peese_lettuce(root: Path) -> list[tuple[str, float, int]]:
     """The greenhouse app on PEESE's dated frames (intrinsics ASSUMED: PEESE_INTRINSICS):
     mean plants per frame, median plant height (mm) in the first and the last frame."""
     from cropsight.camera import Intrinsics
-    from cropsight.greenhouse import GreenhouseConfig, process
+    from cropsight.greenhouse import LettuceRaftsConfig, process
     from cropsight.greenhouse.series import find_series, read_frame
 
     cam = Intrinsics(**PEESE_INTRINSICS)
-    cfg = GreenhouseConfig().replace(**PEESE_GREENHOUSE)
+    cfg = LettuceRaftsConfig()
     results = [process(read_frame(item, cam), config=cfg) for item in find_series([root])]
     ok = [r for r in results if r.ok and len(r.heights_m)]
     if not ok:

@@ -4,6 +4,7 @@ from cropsight.greenhouse.config import (
     GreenhouseConfig,
     GrowthConfig,
     HeightConfig,
+    LettuceRaftsConfig,
     PotConfig,
     SegmentationConfig,
 )
@@ -38,6 +39,7 @@ __all__ = [
     "GreenhouseConfig",
     "SegmentationConfig",
     "HeightConfig",
+    "LettuceRaftsConfig",
     "PotConfig",
     "GrowthConfig",
     "GreenhouseState",

@@ -15,6 +15,7 @@ __all__ = [
     "PotConfig",
     "GrowthConfig",
     "GreenhouseConfig",
+    "LettuceRaftsConfig",
     "REFERENCES",
     "SEGMENTATION_MODES",
 ]
@@ -391,4 +392,42 @@ class GreenhouseConfig(StageConfig):
         description="numba threads of the compiled kernels (outlier removal) while a frame is "
         "processed (capped at NUMBA_NUM_THREADS; 1: no parallel region waiting on a busy "
         "core); None = numba's setting",
+    )
+
+
+class LettuceRaftsConfig(GreenhouseConfig):
+    """Preset for lettuce on floating rafts seen top-down from about 2 m (a RealSense D4xx,
+    as in the PEESE lettuce series): red and green varieties (a wide hue band with a
+    saturation floor), heights above the local raft surface (rafts are not one plane),
+    plants up to 0.15 m² that touch their neighbours (split at seeds half a plant apart;
+    fragments under 30 % of the median plant merged), matching across dates in the image,
+    and the frame's top and bottom strips (raft frames, walkways) left out.
+    ``cropsight config dump greenhouse-lettuce-rafts`` prints it.
+    """
+
+    segmentation: SegmentationConfig = Field(
+        default_factory=lambda: SegmentationConfig(
+            hue_min_ratio=0.9, hue_max_ratio=0.45, saturation_min_ratio=0.3, max_height_m=0.4),
+        description="plant pixels: hue band wrapping through red (0.9 → 0.45) for red and "
+        "green lettuce",
+    )
+    height: HeightConfig = Field(
+        default_factory=lambda: HeightConfig(reference="local"),
+        description="plant height above the local raft surface",
+    )
+    pots: PotConfig = Field(
+        default_factory=lambda: PotConfig(
+            min_area_m2=0.002, max_single_area_m2=0.15, split_touching=True,
+            split_min_distance_m=0.07, split_plant_ratio=0.5, fragment_area_ratio=0.3,
+            merge_gap_m=0.03, min_half_width_m=0.015),
+        description="touching lettuces split, fragments merged",
+    )
+    growth: GrowthConfig = Field(
+        default_factory=lambda: GrowthConfig(match_in="image"),
+        description="plants matched across dates in the image (fixed camera)",
+    )
+    image_roi_ratio: tuple[float, float, float, float] = Field(
+        (0.0, 0.16, 1.0, 0.9),
+        description="plants are clustered only inside this image rectangle (u0, v0, u1, v1), "
+        "fractions of the width and height (raft frames at the top and bottom)",
     )
