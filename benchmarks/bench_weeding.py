@@ -19,7 +19,13 @@
 4. Speed on a 512×424 frame: ours end to end (canopy only / with leaves) and the Mexican
    hat step against a direct spatial-convolution implementation (the naive peer).
 
-Run: python benchmarks/bench_weeding.py [--scenes-per-cell N] [--skip synth,cwfid,peese,speed]
+1b. Stem estimators on the crops the pipeline found (shipped classifier): image centroid,
+   footprint centroid, height-weighted footprint, crown top (footprint centroid of the
+   highest 15 / 30 / 50 % of points; 30 % is the default stem_from=canopy_top), wavelet
+   peak at the canopy scale; per growth bin, plants cut by the view apart.
+
+Run: python benchmarks/bench_weeding.py [--scenes-per-cell N]
+     [--skip synth,stems,cwfid,peese,speed]
 """
 
 from __future__ import annotations
@@ -109,13 +115,14 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
         print(header + "  recall   FDR  stem MAE mm")
         totals = {m: [] for m in pipes}
         tp = fp = fn = 0
-        stem_err = []
+        stem_err, stem_cut = [], []
         far = 0
         seed = EVAL_SEED
         for lo, hi in DAT_BINS:
             for weather in ("cloudy", "sunny"):
                 cell = {m: [] for m in pipes}
                 ctp = cfp = cfn = 0
+                cell_err = []
                 for _ in range(scenes_per_cell):
                     dat = float(np.random.default_rng(seed).uniform(lo, hi))
                     s = render_weeding(WeedingSceneConfig(
@@ -158,20 +165,35 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
                                 tg = stems_to_ground(gt_px, cam, ground)
                                 # per true plant: its nearest crop detection (003_ §4.3)
                                 d = np.linalg.norm(pg[:, None, :2] - tg[None, :, :2], axis=2)
-                                stem_err.extend((d.min(axis=0) * 1e3)[d.min(axis=0) < 0.1])
-                                far += int(np.sum(d.min(axis=0) >= 0.1))
+                                near = d.min(axis=0) < 0.1
+                                stem_err.extend((d.min(axis=0) * 1e3)[near])
+                                cell_err.extend((d.min(axis=0) * 1e3)[near])
+                                far += int(np.sum(~near))
+                                # the nearest detection touches the view's edge: cut by it
+                                edge = pipe._view_edge(r.labels.shape)
+                                cut_ids = set(np.unique(r.labels[edge]).tolist())
+                                cut = np.array([crops[i].plant_id in cut_ids
+                                                for i in d.argmin(axis=0)])
+                                stem_cut.extend(cut[near].tolist())
                 tp, fp, fn = tp + ctp, fp + cfp, fn + cfn
                 rec = ctp / max(ctp + cfn, 1)
                 fdr = cfp / max(ctp + cfp, 1)
                 print(f"{lo:>3.0f}-{hi:<3.0f} {weather:>7} " + " ".join(
                     f"{100 * np.mean(cell[m]):6.0f}%" for m in pipes)
-                    + f"  {100 * rec:5.1f}% {100 * fdr:5.1f}%")
+                    + f"  {100 * rec:5.1f}% {100 * fdr:5.1f}%  "
+                    + (f"{np.mean(cell_err):6.1f}" if cell_err else "   nan"))
                 for m in pipes:
                     totals[m] += cell[m]
         print("average          " + " ".join(f"{100 * np.mean(totals[m]):6.1f}%" for m in pipes)
               + f"  {100 * tp / max(tp + fn, 1):5.1f}% {100 * fp / max(tp + fp, 1):5.1f}%"
               + f"  {np.mean(stem_err) if stem_err else float('nan'):6.1f}"
               + f"  ({len(stem_err)} plants; {far} with no crop detection within 0.1 m)")
+        err, cut = np.asarray(stem_err), np.asarray(stem_cut, bool)
+        if err.size:
+            print(f"stem MAE of plants whose detection the view cuts: "
+                  f"{np.mean(err[cut]) if cut.any() else float('nan'):.1f} mm ({int(cut.sum())}"
+                  f"), not cut: {np.mean(err[~cut]) if (~cut).any() else float('nan'):.1f} mm "
+                  f"({int((~cut).sum())})")
 
 
 def _majority_crop(instances: np.ndarray, n_crop: int) -> int:
@@ -184,6 +206,86 @@ def _fit_for_errors(pipe, frame):
     cloud = preprocess_depth(frame.depth, frame.camera, frame.color, pipe.config.preprocess)
     seg = segment_vegetation(cloud, pipe.colour_model, pipe.config.segmentation)
     return seg.ground if seg.ground is not None and seg.ground.ok else None
+
+
+# --- 1b. stem estimators -----------------------------------------------------------------
+STEM_ESTIMATORS = ("image centroid", "footprint", "height-weighted", "crown top 15 %",
+                   "crown top 30 %", "crown top 50 %", "wavelet peak (canopy scale)")
+
+
+def stem_estimators(scenes_per_cell: int, crops: list[str]) -> None:
+    """Stem error (mm, on the fitted plane) of each estimator on the crops the pipeline
+    (shipped classifier) found, per growth bin; plants cut by the view apart."""
+    from cropsight.synth.weeding import WeedingSceneConfig, render_weeding
+    from cropsight.weeding import above_ground_map, preprocess_depth, segment_vegetation
+
+    for crop in crops:
+        pipe = WeedingPipeline(WeedingConfig(default_crop=crop),
+                               colour_model=scene_colour_model(COLOUR_SCENES, crop, COLOUR_SEED))
+        errs: dict[tuple[str, int, bool], list[float]] = {}
+        seed = EVAL_SEED
+        for b, (lo, hi) in enumerate(DAT_BINS):
+            for weather in ("cloudy", "sunny"):
+                for _ in range(scenes_per_cell):
+                    dat = float(np.random.default_rng(seed).uniform(lo, hi))
+                    s = render_weeding(WeedingSceneConfig(
+                        crop=crop, days_after_transplanting=dat, weather=weather), seed=seed)
+                    seed += 1
+                    fr, tr = s.render.to_frame(), s.truth
+                    r = pipe.process(fr)
+                    cloud = preprocess_depth(fr.depth, fr.camera, fr.color, pipe.config.preprocess)
+                    seg = segment_vegetation(cloud, pipe.colour_model, pipe.config.segmentation)
+                    if not r.plants or seg.ground is None or not seg.ground.ok:
+                        continue
+                    g, cam = seg.ground, fr.camera
+                    T = g.T_ground_camera
+                    n_crop = len(tr.plant_heights_m)
+                    in_view = np.isfinite(tr.stem_pixels).all(axis=1)
+                    truth = stems_to_ground(np.nan_to_num(tr.stem_pixels), cam, g)[:, :2]
+                    hmap = above_ground_map(seg.height_m, seg.vegetation)
+                    edge = pipe._view_edge(r.labels.shape)
+                    pixel_m = g.camera_height_m / cam.fx
+                    for p in r.crops:
+                        m = r.labels == p.plant_id
+                        j = _majority_crop(tr.plant_instances[m], n_crop)
+                        if not in_view[j] or np.mean(tr.plant_instances[m] == j + 1) < 0.5:
+                            continue
+                        sel = m & cloud.valid
+                        pt = cloud.xyz[sel].astype(np.float64)
+                        gp = pt @ T[:3, :3].T + T[:3, 3]
+                        w = pt[:, 2] ** 2
+                        h = np.clip(gp[:, 2], 0, None)
+                        rr, cc = np.nonzero(m)
+                        est = {"image centroid": stems_to_ground(
+                            np.array([[cc.mean(), rr.mean()]]), cam, g)[0, :2]}
+                        for name, wt in (("footprint", w), ("height-weighted", w * h)):
+                            est[name] = (gp[:, :2] * wt[:, None]).sum(0) / wt.sum()
+                        for q in (15, 30, 50):
+                            top = h >= np.quantile(h, 1 - q / 100)
+                            est[f"crown top {q} %"] = (gp[top, :2] * w[top, None]).sum(0) / (
+                                w[top].sum())
+                        radius = cv2.minEnclosingCircle(gp[:, :2].astype(np.float32))[1]
+                        resp = mexican_hat_responses(np.where(m, hmap, 0).astype(np.float32),
+                                                     np.array([radius / pixel_m / math.sqrt(2)]))
+                        v, u = np.unravel_index(np.argmax(np.where(m, resp[0], -np.inf)),
+                                                m.shape)
+                        est["wavelet peak (canopy scale)"] = stems_to_ground(
+                            np.array([[u, v]]), cam, g)[0, :2]
+                        cut = bool((m & edge).any())
+                        for name, e in est.items():
+                            errs.setdefault((name, b, cut), []).append(
+                                1e3 * float(np.hypot(*(e - truth[j]))))
+        print(f"\n[{crop}] stem error (mm) by estimator on the detected crops, per DAT bin "
+              "(plants not cut by the view), then all not cut / cut")
+        print(f"{'estimator':<28}" + "".join(f"{lo:>4.0f}-{hi:<3.0f}" for lo, hi in DAT_BINS)
+              + "  not cut    cut")
+        for name in STEM_ESTIMATORS:
+            row = [np.mean(errs.get((name, b, False), [np.nan])) for b in range(len(DAT_BINS))]
+            inner = sum((errs.get((name, b, False), []) for b in range(len(DAT_BINS))), [])
+            cut = sum((errs.get((name, b, True), []) for b in range(len(DAT_BINS))), [])
+            print(f"{name:<28}" + "".join(f"{v:8.1f}" for v in row)
+                  + f"  {np.mean(inner):7.1f} {np.mean(cut) if cut else float('nan'):6.1f}"
+                  + f"  ({len(inner)} / {len(cut)} plants)")
 
 
 # --- 2. CWFID -----------------------------------------------------------------------------
@@ -374,6 +476,8 @@ def main() -> None:
         cwfid(a.folds)
     if "peese" not in skip:
         peese(a.out, a.docs)
+    if "stems" not in skip:
+        stem_estimators(a.scenes_per_cell, a.crops.split(","))
     if "synth" not in skip:
         synthetic(a.scenes_per_cell, a.train_scenes, a.crops.split(","), a.default_model,
                   a.stem_from, None if a.crown_regroup is None else a.crown_regroup == "on",

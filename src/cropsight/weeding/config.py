@@ -217,9 +217,15 @@ class ExtractionConfig(StageConfig):
         0.03, gt=0, description="crown seeds: Gaussian σ smoothing the height map, m"
     )
     crown_height_share: float = Field(
-        0.7, gt=0, le=1,
-        description="crown seeds: a maximum must reach this share of its plant's highest "
-        "smoothed height (the outer leaves of a rosette peak at about half of it)",
+        0.6, gt=0, le=1,
+        description="crown seeds: a maximum must reach this share of every higher crown "
+        "within crown_share_reach_ratio × crop_spacing_m (the outer leaves of a rosette "
+        "bulge at about half its height; 0.7 within 2 spacings lost short lettuce between "
+        "tall neighbours)",
+    )
+    crown_share_reach_ratio: float = Field(
+        1.5, ge=1, description="crown seeds: the height-share test reaches this many "
+        "crop_spacing_m (ratio)",
     )
     assign_radius_ratio: float = Field(
         1.6, gt=0,
@@ -330,9 +336,11 @@ class PlantingPriorConfig(StageConfig):
     """Crops are planted on straight rows: "crop" plants far from every row are weeds."""
 
     enabled: bool = Field(
-        False, description="reject crop detections farther than row_tolerance_m from every "
-        "row fitted to the frame's crop stems (off: a view with fewer than min_row_crops "
-        "crops of a row, or crops not in rows, would lose them)",
+        True, description="reject crop detections farther than row_tolerance_m from every "
+        "row fitted to the frame's crop stems (20 synthetic beds per crop, one row in view: "
+        "FDR lettuce 2.9 -> 0.0 %, broccoli 5.3 -> 1.4 %, recall unchanged); turn off where "
+        "crops are not planted in rows, or where a row shows fewer than min_row_crops crops "
+        "beside a row that shows more (those would be called weeds)",
     )
     row_tolerance_m: float = Field(
         0.06, gt=0, description="largest distance of a crop stem from its row line, m "

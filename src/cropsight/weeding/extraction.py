@@ -323,7 +323,8 @@ def regroup_at_crowns(
     reach into the neighbour's canopy (one piece for two plants). Crowns are the maxima of
     the grouped pixels' height map smoothed by a Gaussian of ``crown_sigma_m``, taken
     highest first, none within ``min_separation_m`` of a higher one, each reaching
-    ``crown_height_share`` of the highest crown within twice that distance (an outer
+    ``crown_height_share`` of the highest crown within ``crown_share_reach_ratio`` times that
+    distance (an outer
     leaf's bulge is about half the plant's height). Each seed then moves
     ``crown_iterations`` times to the centroid of the highest ``stem_top_share`` of the
     pixels nearest to it (seeds that come closer than the separation merge). Every grouped
@@ -372,7 +373,7 @@ def regroup_at_crowns(
         if kept:
             kk = np.asarray(kept)
             d = np.hypot(pr[kk] - pr[i], pc[kk] - pc[i])
-            if np.any(d < sep) or np.any((d < 2 * sep) & (
+            if np.any(d < sep) or np.any((d < cfg.crown_share_reach_ratio * sep) & (
                     val[i] < cfg.crown_height_share * val[kk])):
                 continue
         kept.append(i)
