@@ -58,14 +58,20 @@ def test_detect_row_lines_recovers_known_rows(pattern):
 
 
 def test_detect_row_lines_quadratic_spacing():
-    """Spacing curved in v (lens distortion): the quadratic d(v) fit follows it."""
+    """Spacing curved in v (lens distortion): the smoothing spline (default) and the
+    quadratic d(v) follow it, a straight line does not."""
     v = np.arange(H, dtype=np.float64)
     c, d = np.full(H, -4.0), 18.0 + 0.2 * v + 0.003 * v ** 2
-    lines = detect_row_lines(_rows_image(c, d))
-    assert lines.ok
-    assert np.abs(lines.spacing_px - d).max() < 1.5
-    line_fit = detect_row_lines(_rows_image(c, d), RowLinesConfig(spacing_degree=1))
-    assert np.abs(line_fit.spacing_px - d).max() > np.abs(lines.spacing_px - d).max()
+    rgb = _rows_image(c, d)
+    spline = detect_row_lines(rgb)
+    quadratic = detect_row_lines(rgb, RowLinesConfig(spacing_smoothing=0, offset_smoothing=0))
+    line = detect_row_lines(rgb, RowLinesConfig(spacing_smoothing=0, spacing_degree=1))
+    error = {name: np.abs(r.spacing_px - d) / d for name, r in
+             (("spline", spline), ("quadratic", quadratic), ("line", line))}
+    assert spline.ok and quadratic.ok and line.ok
+    assert error["spline"].max() < 0.05 and error["quadratic"].max() < 0.05
+    assert error["line"].max() > 2 * max(error["spline"].max(), error["quadratic"].max())
+    assert np.abs(spline.offset_px - c).max() < 1.0
 
 
 def test_parabola_offset_exact_vertex():
@@ -133,6 +139,6 @@ def test_crbd_crda(dataset):
         rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
         ours.append(crda_crbd(detect_row_lines(rgb).u_px, gt))
         naive.append(crda_crbd(naive_row_lines(rgb).u_px, gt))
-    # measured on these 36 images: ours 0.772, naive 0.518 (all 141: ours 0.791, naive 0.521)
-    assert np.mean(ours) > 0.74
+    # measured on these 36 images: ours 0.802, naive 0.518 (all 141: ours 0.816, naive 0.521)
+    assert np.mean(ours) > 0.77
     assert np.mean(ours) > np.mean(naive) + 0.1

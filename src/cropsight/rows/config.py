@@ -300,12 +300,22 @@ class RowLinesConfig(StageConfig):
         0.017, gt=0, description="largest change of log spacing from one image row to the next"
     )
     smoothing_degree: int = Field(
-        3, ge=1, le=5, description="polynomial degree of the row-centre fit u(v), per row"
+        3, ge=1, le=5,
+        description="polynomial degree of the row-centre fit c(v) where offset_smoothing is 0"
     )
     spacing_degree: int = Field(
-        2, ge=1, le=3, description="polynomial degree of the row-spacing fit d(v) (1 = flat "
-        "ground and an ideal lens; 2 absorbs lens distortion and uneven ground: CRBD first "
-        "half CRDA 0.798 with 1, 0.814 with 2), count"
+        2, ge=1, le=3, description="polynomial degree of the row-spacing fit d(v) where "
+        "spacing_smoothing is 0 (1 = flat ground and an ideal lens; 2 absorbs lens "
+        "distortion and uneven ground: CRBD first half CRDA 0.798 with 1, 0.814 with 2), count"
+    )
+    offset_smoothing: float = Field(
+        1.2e-5, ge=0, description="smoothing-spline penalty of the central-row offset c(v): "
+        "λ·bands·∫c''² over v/H, against weighted squared px residuals (0 = polynomial of "
+        "smoothing_degree), px² per unit curvature²"
+    )
+    spacing_smoothing: float = Field(
+        3.6e-5, ge=0, description="smoothing-spline penalty of the row spacing d(v), as "
+        "offset_smoothing (0 = polynomial of spacing_degree), px² per unit curvature²"
     )
     min_profile_energy_ratio: float = Field(
         0.02, ge=0, description="rows whose green share is below this carry no row, ratio"

@@ -21,10 +21,11 @@ curved, with the spacing d linear in v for flat ground seen through an ideal len
 4. each band's (d, c) refined between grid states by a parabola through its score and
    the neighbouring states (the spacing grid is ~7 % per step, coarse for the 10 %-of-d
    CRBD tolerance);
-5. c is unwrapped along the path (one physical row keeps its k), d(v) fitted as a
-   weighted quadratic (CRBD's spacing is not linear in v: lens distortion, uneven
-   ground; a line scored 0.798 → quadratic 0.814 on the first half), c(v) as a weighted
-   polynomial; the rows k nearest the centre are reported.
+5. c is unwrapped along the path (one physical row keeps its k), d(v) and c(v) fitted
+   as weighted cubic smoothing splines (CRBD's spacing is not linear in v: lens
+   distortion, uneven ground; and a global polynomial bends away from the per-band
+   estimates at the far, top end, where the CRBD error was largest), or as polynomials
+   with the smoothing set to 0; the rows k nearest the centre are reported.
 
 :func:`naive_row_lines` is the fair naive baseline: excess-green column profiles per
 horizontal band, peaks tracked from the bottom band up (see its docstring).
@@ -37,6 +38,7 @@ import functools
 
 import cv2
 import numpy as np
+from scipy.interpolate import make_smoothing_spline
 
 from cropsight.errors import InputError
 from cropsight.rows.config import RowLinesConfig
@@ -213,6 +215,22 @@ def _sub_bin_states(score: np.ndarray, path: np.ndarray, log_d: np.ndarray,
     return d_band, (phase[i_phi] + phi_step / n_phi) * d_band
 
 
+def _smooth_fit(v_band: np.ndarray, y_band: np.ndarray, weight: np.ndarray, v_out: np.ndarray,
+                height: int, smoothing: float, degree: int) -> np.ndarray:
+    """Weighted smooth curve through the (B,) band values ``y_band`` at rows ``v_band``,
+    evaluated at the rows ``v_out`` (px): a cubic smoothing spline over v/height with
+    penalty ``smoothing·B·∫y''²`` (weights scaled to mean 1, so the smoothness does not
+    depend on the image size or band count), or the polynomial of ``degree`` where
+    ``smoothing`` is 0."""
+    if smoothing <= 0:
+        v_mean, v_scale = v_band.mean(), v_band.std() + 1.0
+        poly = np.polyfit((v_band - v_mean) / v_scale, y_band, degree, w=weight)
+        return np.polyval(poly, (v_out - v_mean) / v_scale)
+    spline = make_smoothing_spline(v_band / height, y_band, w=weight / weight.mean(),
+                                   lam=smoothing * v_band.size)
+    return spline(v_out / height)
+
+
 def detect_row_lines(rgb: np.ndarray, config: RowLinesConfig | None = None) -> RowLines:
     """Detect the crop rows of an (H, W, 3) uint8 RGB image (see the module docstring):
     the ``config.count`` rows nearest the image centre in ``u_px`` and every visible row
@@ -269,14 +287,13 @@ def detect_row_lines(rgb: np.ndarray, config: RowLinesConfig | None = None) -> R
     for b in range(n_b - 2, -1, -1):
         c_band[b] += np.round((c_band[b + 1] - c_band[b]) / d_band[b]) * d_band[b]
     weight = np.maximum(path_score, 0.0) * active + 1e-9
-    v_mean, v_scale = v_band.mean(), v_band.std() + 1.0
     v_all = np.arange(h, dtype=np.float64)
     first = int(np.floor(v_band[0] - (config.band_px - 1) / 2.0))
     v_out = v_all[first:]
-    d_poly = np.polyfit((v_band - v_mean) / v_scale, d_band, config.spacing_degree, w=weight)
-    d_fit = np.maximum(np.polyval(d_poly, (v_out - v_mean) / v_scale), 1.0)
-    c_poly = np.polyfit((v_band - v_mean) / v_scale, c_band, config.smoothing_degree, w=weight)
-    c_fit = np.polyval(c_poly, (v_out - v_mean) / v_scale)
+    d_fit = np.maximum(_smooth_fit(v_band, d_band, weight, v_out, h, config.spacing_smoothing,
+                                   config.spacing_degree), 1.0)
+    c_fit = _smooth_fit(v_band, c_band, weight, v_out, h, config.offset_smoothing,
+                        config.smoothing_degree)
     # the central row: the k whose bottom-row column is nearest the image centre
     c_centre = c_fit - np.round(c_fit[-1] / d_fit[-1]) * d_fit
     ks = np.arange(config.count) - (config.count - 1) // 2
