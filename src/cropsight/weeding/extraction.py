@@ -30,6 +30,11 @@ __all__ = [
     "regroup_at_crowns",
 ]
 
+#: FFT threads: the transforms are small (one 512×424 map per scale); on a 2-core machine
+#: shared with the rest of the step, extra threads cost more than they save
+#: (512×424 lettuce frame: 172 → 126 ms wall with everything single-threaded)
+_FFT_WORKERS = 1
+
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class PlantExtraction:
@@ -79,11 +84,11 @@ def mexican_hat_responses(height_map: np.ndarray, scales_px: np.ndarray) -> np.n
     h, w = height_map.shape
     pad = int(math.ceil(4 * scales.max()))
     ph, pw = sfft.next_fast_len(h + pad, real=True), sfft.next_fast_len(w + pad, real=True)
-    spec = sfft.rfft2(height_map.astype(np.float32), s=(ph, pw), workers=-1)
+    spec = sfft.rfft2(height_map.astype(np.float32), s=(ph, pw), workers=_FFT_WORKERS)
     out = np.empty((scales.size, h, w), np.float32)
     for i, s in enumerate(scales):
         out[i] = sfft.irfft2(spec * _hat_spectrum(ph, pw, float(s)), s=(ph, pw),
-                             workers=-1)[:h, :w]
+                             workers=_FFT_WORKERS)[:h, :w]
     return out
 
 
