@@ -313,6 +313,11 @@ class RowLinesConfig(StageConfig):
         "λ·bands·∫c''² over v/H, against weighted squared px residuals (0 = polynomial of "
         "smoothing_degree), px² per unit curvature²"
     )
+    fit_score_power: float = Field(
+        3.0, ge=0, description="each band's weight in the c(v), d(v) fits is its path "
+        "correlation to this power over d² (CRBD first half CRDA 0.831 with power 1 and no "
+        "1/d², 0.839 with 3 and 1/d²), exponent"
+    )
     spacing_smoothing: float = Field(
         3.6e-5, ge=0, description="smoothing-spline penalty of the row spacing d(v), as "
         "offset_smoothing (0 = polynomial of spacing_degree), px² per unit curvature²"

@@ -25,7 +25,8 @@ curved, with the spacing d linear in v for flat ground seen through an ideal len
    as weighted cubic smoothing splines (CRBD's spacing is not linear in v: lens
    distortion, uneven ground; and a global polynomial bends away from the per-band
    estimates at the far, top end, where the CRBD error was largest), or as polynomials
-   with the smoothing set to 0; the rows k nearest the centre are reported.
+   with the smoothing set to 0, each band weighted by score^p / d² (residuals in units
+   of the spacing, as CRDA judges them); the rows k nearest the centre are reported.
 
 :func:`naive_row_lines` is the fair naive baseline: excess-green column profiles per
 horizontal band, peaks tracked from the bottom band up (see its docstring).
@@ -286,7 +287,8 @@ def detect_row_lines(rgb: np.ndarray, config: RowLinesConfig | None = None) -> R
     # unwrap from the bottom up: the same physical row keeps its k
     for b in range(n_b - 2, -1, -1):
         c_band[b] += np.round((c_band[b + 1] - c_band[b]) / d_band[b]) * d_band[b]
-    weight = np.maximum(path_score, 0.0) * active + 1e-9
+    # CRDA-like: band residuals in units of d, and confident bands count more
+    weight = np.maximum(path_score, 0.0) ** config.fit_score_power * active / d_band ** 2 + 1e-12
     v_all = np.arange(h, dtype=np.float64)
     first = int(np.floor(v_band[0] - (config.band_px - 1) / 2.0))
     v_out = v_all[first:]
