@@ -11,7 +11,7 @@ from threadpoolctl import threadpool_info
 
 from cropsight.errors import ConfigError
 from cropsight.greenhouse import GreenhouseConfig, process
-from cropsight.greenhouse.process import threads_limit
+from cropsight.threads import threads_limit
 
 
 def _blas_threads() -> list[int]:

@@ -8,6 +8,7 @@ from cropsight.cloud.filters import RoiConfig
 from cropsight.cloud.ground import GroundConfig
 from cropsight.cloud.outliers import StatisticalOutlierConfig
 from cropsight.config import StageConfig
+from cropsight.threads import ThreadLimits
 
 __all__ = [
     "SegmentationConfig",
@@ -313,7 +314,7 @@ class GrowthConfig(StageConfig):
     )
 
 
-class GreenhouseConfig(StageConfig):
+class GreenhouseConfig(ThreadLimits):
     """The greenhouse pipeline (004_ §3.1–3.7): cut-off, ROI, SOR, MSAC bench, levelling,
     hue + depth segmentation, per-pot and group heights."""
 
@@ -380,19 +381,6 @@ class GreenhouseConfig(StageConfig):
     pots: PotConfig = Field(default_factory=PotConfig, description="pots and groups")
     growth: GrowthConfig = Field(default_factory=GrowthConfig, description="growth over days")
     seed: int = Field(0, description="seed of the bench-plane MSAC sampling")
-    blas_threads: int | None = Field(
-        1,
-        ge=1,
-        description="BLAS threads while a frame is processed (its matrix products are small: "
-        "extra threads only spin); None = leave the BLAS library's own setting",
-    )
-    kernel_threads: int | None = Field(
-        1,
-        ge=1,
-        description="numba threads of the compiled kernels (outlier removal) while a frame is "
-        "processed (capped at NUMBA_NUM_THREADS; 1: no parallel region waiting on a busy "
-        "core); None = numba's setting",
-    )
 
 
 class LettuceRaftsConfig(GreenhouseConfig):

@@ -11,9 +11,7 @@ mixing across edges); rays of the working camera are cached in the state.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-import functools
 import math
 
 import cv2
@@ -40,8 +38,9 @@ from cropsight.greenhouse.pots import ground_cells, group_height, label_plants, 
 from cropsight.greenhouse.refine import refine_tops
 from cropsight.greenhouse.result import GreenhouseResult
 from cropsight.greenhouse.segmentation import depth_band_mask, hue_band_mask, open_mask
+from cropsight.threads import threads_limit
 
-__all__ = ["GreenhouseState", "process", "working_camera", "plane_sample", "threads_limit"]
+__all__ = ["GreenhouseState", "process", "working_camera", "plane_sample"]
 
 #: percentile of valid depth taken as the bench depth when no sensor height is known
 _BENCH_DEPTH_PERCENTILE = 90.0
@@ -147,37 +146,6 @@ def _object_supports(
     return levels.astype(np.float32)[objects], int(np.count_nonzero(big & ~np.isfinite(levels)))
 
 
-@functools.cache
-def _blas_controller():
-    """threadpoolctl's controller of the loaded BLAS libraries (built once: it scans them)."""
-    from threadpoolctl import ThreadpoolController  # scikit-learn's dependency
-
-    return ThreadpoolController()
-
-
-@contextlib.contextmanager
-def threads_limit(blas_threads: int | None, kernel_threads: int | None):
-    """Context that runs BLAS on at most ``blas_threads`` threads and this thread's numba
-    parallel kernels (statistical outlier removal) on at most ``kernel_threads`` (None:
-    unchanged); both are restored on exit.
-
-    The stage's matrix products are small ((N, 3) points by a few planes) and its kernels
-    short: extra threads spend more on waking and spinning than they save, and on a loaded
-    machine a parallel region waits for its slowest thread (MSAC scoring 8000 points × 64
-    planes on a loaded 2-core machine: 8 ms CPU with threaded BLAS, 0.16 ms single-threaded).
-    """
-    with contextlib.ExitStack() as stack:
-        if blas_threads is not None:
-            stack.enter_context(_blas_controller().limit(limits=blas_threads, user_api="blas"))
-        if kernel_threads is not None:
-            import numba
-
-            before = numba.get_num_threads()
-            numba.set_num_threads(min(kernel_threads, numba.config.NUMBA_NUM_THREADS))
-            stack.callback(numba.set_num_threads, before)
-        yield
-
-
 def _fail(frame: Frame, reason: str, notes: tuple[str, ...], **kw) -> GreenhouseResult:
     return GreenhouseResult(t_s=frame.t_s, ok=False, reason=reason, notes=notes, **kw)
 
@@ -190,7 +158,7 @@ def process(
     Raises InputError for bad input (no depth, stereo frame, wrong sizes/units); scene-level
     failure (no valid depth, no bench, no plant) is ``ok=False`` with the reason. BLAS and
     the compiled kernels run on ``config.blas_threads`` and ``config.kernel_threads``
-    threads meanwhile (:func:`threads_limit`).
+    threads meanwhile (:func:`cropsight.threads.threads_limit`).
     """
     config = config or GreenhouseConfig()
     state = state if state is not None else GreenhouseState()

@@ -7,6 +7,7 @@ from typing import Literal
 from pydantic import Field
 
 from cropsight.config import StageConfig
+from cropsight.threads import ThreadLimits
 
 __all__ = [
     "MASK_HARVESTED",
@@ -452,7 +453,7 @@ class FieldMapConfig(StageConfig):
     grow_margin_m: float = Field(10.0, gt=0, description="the map grows by this much at a time (m)")
 
 
-class HarvestConfig(StageConfig):
+class HarvestConfig(ThreadLimits):
     """cropsight.harvest: segmentation, route, height, lodging, set-point, field map."""
 
     segmentation: SegmentationConfig = Field(

@@ -46,6 +46,7 @@ from cropsight.harvest.route import (
 )
 from cropsight.harvest.segmentation import segment
 from cropsight.harvest.setpoint import header_setpoint
+from cropsight.threads import threads_limit
 
 __all__ = ["HarvestState", "process"]
 
@@ -184,8 +185,15 @@ def process(
 
     ``disparity`` (H, W) float32 px of the rectified left image skips stereo matching when
     the camera already gives it. ``overlays`` adds debug images (segmentation, route,
-    ROI cells) to the result.
+    ROI cells) to the result. BLAS and the compiled kernels run on ``config.blas_threads``
+    and ``config.kernel_threads`` threads meanwhile (:func:`cropsight.threads.threads_limit`).
     """
+    with threads_limit(config.blas_threads, config.kernel_threads):
+        return _process(frame, state, config, disparity, overlays)
+
+
+def _process(frame: Frame, state: HarvestState, config: HarvestConfig,
+             disparity: np.ndarray | None, overlays: bool) -> HarvestResult:
     if not isinstance(frame, Frame):
         raise InputError(f"process needs a Frame, got {type(frame).__name__}")
     timings: dict[str, float] = {}

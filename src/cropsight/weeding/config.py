@@ -8,6 +8,7 @@ from pydantic import Field
 
 from cropsight.cloud import GroundConfig, NeighbourCountConfig, UsableAreaConfig
 from cropsight.config import StageConfig
+from cropsight.threads import ThreadLimits
 from cropsight.vision.colour_logistic import ColourLogisticConfig
 
 __all__ = [
@@ -366,7 +367,7 @@ class ToolConfig(StageConfig):
     )
 
 
-class WeedingConfig(StageConfig):
+class WeedingConfig(ThreadLimits):
     """The whole weeding pipeline."""
 
     preprocess: PreprocessConfig = Field(default_factory=PreprocessConfig, description="§3.1")

@@ -12,6 +12,7 @@ from cropsight.camera.frame import Frame
 from cropsight.camera.intrinsics import Intrinsics
 from cropsight.cloud.filters import usable_area_mask
 from cropsight.errors import ConfigError, InputError
+from cropsight.threads import threads_limit
 from cropsight.vision.colour_logistic import ColourLogisticModel
 from cropsight.vision.indices import check_rgb
 from cropsight.weeding.config import WeedingConfig
@@ -78,7 +79,13 @@ class WeedingPipeline:
                              process_time_s=time.perf_counter() - t0, **kw)
 
     def process(self, frame: Frame) -> WeedingResult:
-        """One RGB-D frame → :class:`WeedingResult` (scene failures give ``ok=False``)."""
+        """One RGB-D frame → :class:`WeedingResult` (scene failures give ``ok=False``). BLAS
+        and the compiled kernels run on ``config.blas_threads`` and ``config.kernel_threads``
+        threads meanwhile (:func:`cropsight.threads.threads_limit`)."""
+        with threads_limit(self.config.blas_threads, self.config.kernel_threads):
+            return self._process(frame)
+
+    def _process(self, frame: Frame) -> WeedingResult:
         t0 = time.perf_counter()
         if not isinstance(frame, Frame):
             raise InputError(f"process needs a cropsight Frame, got {type(frame).__name__}")
