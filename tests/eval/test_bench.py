@@ -113,8 +113,11 @@ def test_real_sets_are_skipped_when_absent(tmp_path, monkeypatch):
 
 
 def test_cwfid_vegetation_iou(dataset):
-    iou, n = cwfid_vegetation_iou(dataset("cwfid-train"))
-    assert n >= 30 and 0.6 < iou <= 1.0
+    scores = cwfid_vegetation_iou(dataset("cwfid-train"), folds=3)
+    ours, n = scores["pixel classifier (CV)"]
+    otsu, n_otsu = scores["ExG + Otsu"]
+    assert n >= 30 and n == n_otsu
+    assert 0.6 < otsu <= 1.0 and ours > otsu + 0.08  # measured (5 folds): 0.965 vs 0.826
 
 
 def test_peese_lettuce_runs_end_to_end(dataset):

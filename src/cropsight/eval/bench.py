@@ -12,7 +12,8 @@ camera for greenhouse). Sets are cached as pickles under ``user_cache_dir()/benc
 
 Real sets in ``$CROPSIGHT_DATA`` or ``../shared/data`` when present (default setting only;
 skipped when absent): CRBD (``crbd-odd``, CRDA of the detected rows, 002_/CRBD's metric),
-CWFID (``cwfid-train``, vegetation IoU of ExG + Otsu against the masks) and PEESE lettuce
+CWFID (``cwfid-train``, vegetation IoU of our pixel classifier by 5-fold cross-validation
+and of ExG + Otsu, against the masks) and PEESE lettuce
 (``peese-lettuce-rgbd``: the greenhouse app end to end on the 5 dated RealSense frames,
 plant count and median height; no hand-measured truth, intrinsics assumed).
 
@@ -69,7 +70,8 @@ PAPER = {
     ("weeding", "crop recall (%)"): "91.7 broccoli / 90.8 lettuce (003_)",
     ("weeding", "FDR (%)"): "1.1 broccoli / 4.0 lettuce (003_)",
     ("weeding", "stem MAE (mm)"): "26.8 broccoli / 7.4 lettuce (003_)",
-    ("weeding", "CWFID vegetation IoU (ExG + Otsu)"): "-",
+    ("weeding", "CWFID vegetation IoU, pixel classifier (CV)"): "-",
+    ("weeding", "CWFID vegetation IoU, ExG + Otsu"): "-",
     ("greenhouse", "pot height MAE (mm)"): "2.5-3.4 plant / 3.4 group (004_)",
     ("greenhouse", "pot height RMSE (mm)"): "2.8-4 plant / ~4 group (004_)",
     ("greenhouse", "pot height R² (linear fit)"): "0.96-0.99 plant / 0.99 group (004_)",
@@ -350,27 +352,44 @@ def bench_weeding(items: list[Any], setting: str) -> list[BenchRow]:
            ("crop recall (%)", 100 * r, nr), ("FDR (%)", 100 * f, nf), ("stem MAE (mm)", m, nm)]
     root = data_root()
     if setting == "default" and root is not None and (root / "cwfid-train").is_dir():
-        out.append(("CWFID vegetation IoU (ExG + Otsu)", *cwfid_vegetation_iou(
-            root / "cwfid-train")))
+        for method, (value, n) in cwfid_vegetation_iou(root / "cwfid-train").items():
+            out.append((f"CWFID vegetation IoU, {method}", value, n))
     return _rows_out("weeding", setting, out)
 
 
-def cwfid_vegetation_iou(root: Path) -> tuple[float, int]:
-    """Mean vegetation IoU of ExG + Otsu over CWFID's images (masks: 0 = vegetation)."""
+def cwfid_vegetation_iou(root: Path, folds: int = 5) -> dict[str, tuple[float, int]]:
+    """Mean vegetation IoU over CWFID's images (masks: 0 = vegetation) of cropsight's
+    per-pixel classifier under ``folds``-fold cross-validation (CWFID's licence is
+    research-only: it is never a shipped model's training data) and of the ExG + Otsu
+    baseline: {"pixel classifier (CV)": (iou, n), "ExG + Otsu": (iou, n)}."""
     import cv2
 
     from cropsight.eval.metrics import iou
     from cropsight.vision import otsu_vegetation_mask
+    from cropsight.vision.pixel_classifier import PixelVegetationClassifier
 
-    scores = []
+    images, masks = [], []
     for path in sorted((root / "images").glob("*_image.png")):
         mask = cv2.imread(str(root / "masks" / path.name.replace("_image", "_mask")),
                           cv2.IMREAD_GRAYSCALE)
         if mask is None:
             continue
-        rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
-        scores.append(iou(otsu_vegetation_mask(rgb), mask == 0))
-    return (float(np.mean(scores)) if scores else math.nan), len(scores)
+        images.append(cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB))
+        masks.append(mask == 0)
+    if not images:
+        return {"pixel classifier (CV)": (math.nan, 0), "ExG + Otsu": (math.nan, 0)}
+    fold = np.arange(len(images)) % folds
+    ours = []
+    for k in range(folds):
+        train, test = np.flatnonzero(fold != k), np.flatnonzero(fold == k)
+        if train.size == 0 or test.size == 0:
+            continue
+        clf = PixelVegetationClassifier().fit([images[i] for i in train],
+                                              [masks[i] for i in train])
+        ours += [iou(clf.predict(images[i]), masks[i]) for i in test]
+    otsu = [iou(otsu_vegetation_mask(im), m) for im, m in zip(images, masks, strict=True)]
+    return {"pixel classifier (CV)": (float(np.mean(ours)) if ours else math.nan, len(ours)),
+            "ExG + Otsu": (float(np.mean(otsu)), len(otsu))}
 
 
 def bench_greenhouse(items: list[Any], setting: str) -> list[BenchRow]:
