@@ -139,6 +139,6 @@ def test_crbd_crda(dataset):
         rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
         ours.append(crda_crbd(detect_row_lines(rgb).u_px, gt))
         naive.append(crda_crbd(naive_row_lines(rgb).u_px, gt))
-    # measured on these 36 images: ours 0.809, naive 0.518 (all 141: ours 0.822, naive 0.521)
+    # measured on these 36 images: ours 0.807, naive 0.518 (all 141: ours 0.833, naive 0.521)
     assert np.mean(ours) > 0.78
     assert np.mean(ours) > np.mean(naive) + 0.1

@@ -322,6 +322,17 @@ class RowLinesConfig(StageConfig):
         3.6e-5, ge=0, description="smoothing-spline penalty of the row spacing d(v), as "
         "offset_smoothing (0 = polynomial of spacing_degree), px² per unit curvature²"
     )
+    binarise_profile: bool = Field(
+        False, description="correlate the Otsu vegetation mask instead of the graded excess "
+        "green (CRBD first half CRDA with min_band_green_share 0: 0.838 with the mask, 0.853 "
+        "with ExG), flag"
+    )
+    min_band_green_share: float = Field(
+        0.0, ge=0, le=1, description="below the first band that shows both crop and soil, "
+        "a band whose Otsu-green share is under this is not scored (0: every band is, since "
+        "the graded ExG still shows sparse seedlings the mask misses: CRBD first half CRDA "
+        "0.841 with 0.02, 0.853 with 0), ratio"
+    )
     min_profile_energy_ratio: float = Field(
         0.02, ge=0, description="rows whose green share is below this carry no row, ratio"
     )

@@ -6,8 +6,10 @@ detection by global energy minimization", Pattern Recognition 55, 2016), straigh
 curved, with the spacing d linear in v for flat ground seen through an ideal lens.
 :func:`detect_row_lines` follows that paper's scheme:
 
-1. vegetation: excess green above its Otsu threshold, averaged over horizontal bands of
-   ``band_px`` image rows → one (W,) profile per band, mean removed;
+1. vegetation: excess green (ExG), averaged over horizontal bands of ``band_px`` image
+   rows → one (W,) profile per band, mean removed (the ExG itself, not its Otsu mask: the
+   mask only decides which bands show both crop and soil; the graded signal keeps faint
+   and partly covered plants and weighs row cores above leaf edges);
 2. periodic energy: each band's profile is correlated with a comb of Gaussian bumps (σ a
    share of d) at ``c + k·d`` for every candidate spacing d (log-spaced) and phase c/d,
    written as a few Fourier harmonics, so one complex matrix product scores all
@@ -43,7 +45,7 @@ from scipy.interpolate import make_smoothing_spline
 
 from cropsight.errors import InputError
 from cropsight.rows.config import RowLinesConfig
-from cropsight.rows.edges import vegetation_mask
+from cropsight.rows.edges import excess_green, vegetation_mask
 from cropsight.vision.indices import check_rgb
 
 __all__ = ["RowLines", "detect_row_lines", "naive_row_lines"]
@@ -259,14 +261,18 @@ def detect_row_lines(rgb: np.ndarray, config: RowLinesConfig | None = None) -> R
     if share > 1.0 - config.min_profile_energy_ratio:
         return _failed(h, config.count, f"vegetation covers the image (share {share:.3f}): "
                        "no soil between rows")
-    prof, v_band, top = _band_profiles(veg.astype(np.float32), config.band_px)
-    band_share = prof.mean(axis=1)
-    active = ((band_share >= config.min_profile_energy_ratio) &
+    share_band, v_band, top = _band_profiles(veg.astype(np.float32), config.band_px)
+    band_share = share_band.mean(axis=1)
+    prof = (share_band if config.binarise_profile else
+            _band_profiles(excess_green(rgb).astype(np.float32), config.band_px)[0])
+    crop_and_soil = ((band_share >= config.min_profile_energy_ratio) &
+                     (band_share <= 1.0 - config.min_profile_energy_ratio))
+    if crop_and_soil.sum() < config.smoothing_degree + 2:
+        return _failed(h, config.count, f"only {int(crop_and_soil.sum())} image bands show "
+                       "both crop and soil")
+    first_band = int(np.argmax(crop_and_soil))
+    active = ((band_share >= config.min_band_green_share) &
               (band_share <= 1.0 - config.min_profile_energy_ratio))
-    if active.sum() < config.smoothing_degree + 2:
-        return _failed(h, config.count, f"only {int(active.sum())} image bands show both "
-                       "crop and soil")
-    first_band = int(np.argmax(active))
     prof = prof[first_band:] - prof[first_band:].mean(axis=1, keepdims=True)
     v_band, active = v_band[first_band:], active[first_band:]
     score, d, phase = _periodic_scores(prof, w, config)
