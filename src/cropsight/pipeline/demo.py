@@ -138,8 +138,11 @@ def _frame_errors(app: str, record: dict[str, Any], truth: dict[str, Any], sourc
                   index: int, heights: list[np.ndarray]) -> dict[str, float]:
     from cropsight.eval import scoring
 
-    if app == "harvest":
-        return scoring.harvest_errors(record, truth)
+    if app == "harvest":  # the JSONL record has no height grid: ROI-level errors only
+        errors = scoring.harvest_errors(record, truth)
+        if not errors.get("cells_scored_count"):
+            errors.pop("cells_scored_count", None)
+        return errors
     if app == "rows":
         return scoring.rows_errors(record, truth)
     if app == "weeding":
@@ -151,6 +154,7 @@ def _frame_errors(app: str, record: dict[str, Any], truth: dict[str, Any], sourc
 
 
 def _mean_errors(per_frame: list[dict[str, float]]) -> dict[str, float]:
+    """Mean of each error over the frames that have it (errors no frame has are left out)."""
     keys: dict[str, None] = {}
     for e in per_frame:
         keys.update(dict.fromkeys(e))
@@ -158,7 +162,8 @@ def _mean_errors(per_frame: list[dict[str, float]]) -> dict[str, float]:
     for key in keys:
         vals = np.array([e.get(key, math.nan) for e in per_frame], np.float64)
         vals = vals[np.isfinite(vals)]
-        out[key] = float(vals.mean()) if vals.size else math.nan
+        if vals.size:
+            out[key] = float(vals.mean())
     return out
 
 
