@@ -36,10 +36,19 @@ def _curved():
     return 6.0 + 14.0 * (1.0 - v / H) ** 2, 20.0 + 0.5 * v
 
 
+#: the default fit (graded ExG, smoothing splines) and the alternatives it replaced
+FIT_VARIANTS = {
+    "default": RowLinesConfig(),
+    "mask": RowLinesConfig(binarise_profile=True, min_band_green_share=0.02),
+    "polynomial": RowLinesConfig(offset_smoothing=0, spacing_smoothing=0, spacing_degree=1),
+}
+
+
+@pytest.mark.parametrize("variant", sorted(FIT_VARIANTS))
 @pytest.mark.parametrize("pattern", [_straight, _curved])
-def test_detect_row_lines_recovers_known_rows(pattern):
+def test_detect_row_lines_recovers_known_rows(pattern, variant):
     c, d = pattern()
-    lines = detect_row_lines(_rows_image(c, d))
+    lines = detect_row_lines(_rows_image(c, d), FIT_VARIANTS[variant])
     assert lines.ok and lines.reason == ""
     truth = crbd_gt_rows(c, d, 3, 0, W)
     # every image row, the three central rows: within 3 px (a band is 4 px high)
