@@ -81,6 +81,9 @@ def crbd() -> None:
     cpu = {name: [] for name in methods}
     wall = {name: [] for name in methods}
     paths = sorted((root / "images").iterdir())
+    from threadpoolctl import threadpool_limits
+
+    blas = threadpool_limits(1)  # one BLAS thread: the small products gain nothing from more
     for path in paths:
         gt = read_crbd_gt(root / "gt" / f"{path.stem}.crp")
         rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
@@ -90,13 +93,15 @@ def crbd() -> None:
             cpu[name].append(time.process_time() - t_cpu)
             wall[name].append(time.perf_counter() - t_wall)
             scores[name].append(crda_crbd(u, gt))
+    blas.restore_original_limits()
     half = len(paths) // 2
     for name in methods:
         s = np.array(scores[name])
         print(f"CRBD CRDA {name}: all {len(s)} {s.mean():.3f}, first half ({half}, tuning) "
               f"{s[:half].mean():.3f}, second half ({len(s) - half}) {s[half:].mean():.3f}; "
               f"per 320x240 image CPU {1000 * np.median(cpu[name]):.1f} ms, wall "
-              f"{1000 * np.median(wall[name]):.1f} ms (medians) (target CRDA 0.85)")
+              f"{1000 * np.median(wall[name]):.1f} ms (medians, 1 BLAS thread, load "
+              f"{_load_average()}) (target CRDA 0.85)")
 
 
 def _load_average() -> str:
