@@ -186,6 +186,22 @@ def test_cell_history_carries_cells_by_the_known_motion():
     assert out[0, 2] == pytest.approx(0.15)
 
 
+def test_cell_history_follows_the_camera_foot_when_the_vehicle_rolls():
+    # a camera 1.0 m above the robot centre: a 3° roll moves its foot 5.2 cm to the right,
+    # so a plant 0.10 m right of the first foot is 0.048 m right of the rolled one
+    cfg = FollowConfig(history_frames=3, cell_m=0.01)
+    hist = GroundCellHistory(cfg)
+    hist.merge(np.array([[0.105, 1.005, 0.2]]), _pose(0.0, 0.0, 0.0), camera_height_m=1.0)
+    roll = math.radians(3.0)
+    T = np.eye(4)  # rolled about the forward (y) axis: the top tips to the right (+x)
+    T[[0, 0, 2, 2], [0, 2, 0, 2]] = (math.cos(roll), math.sin(roll), -math.sin(roll),
+                                     math.cos(roll))
+    out = hist.merge(np.zeros((0, 3)), T, camera_height_m=1.0)
+    assert out.shape == (1, 3)
+    assert out[0, 0] == pytest.approx(0.105 - math.sin(roll), abs=0.006)
+    assert out[0, 1] == pytest.approx(1.005, abs=0.006)
+
+
 def test_cell_history_forgets_old_frames_and_degenerate_input():
     cfg = FollowConfig(history_frames=2)
     hist = GroundCellHistory(cfg)

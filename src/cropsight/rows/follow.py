@@ -199,22 +199,28 @@ class GroundCellHistory:
         self.frames.clear()
 
     def merge(self, cells: np.ndarray, T_world_vehicle: np.ndarray, x_ref_m: float = 0.0,
-              y_ref_m: float = 0.0) -> np.ndarray:
+              y_ref_m: float = 0.0, camera_height_m: float = 0.0) -> np.ndarray:
         """This frame's cells (M, 3) x, y, weight (m, ground frame) with the stored frames'
         cells carried into it, re-binned on the ``cell_m`` grid (a cell's weight = mean of
         its contributions) over y ≥ −``history_behind_m`` → (M′, 3); then stores ``cells``.
+
+        The ground frame's origin is the camera foot: the camera sits ``camera_height_m``
+        above the vehicle reference point's offset (−x_ref, −y_ref), so when the vehicle
+        pitches or rolls the foot moves by about height × angle (1 m × 3° = 5 cm), which
+        the full 3-D pose gives; the heading is the pose's planar one.
         """
         cfg = self.config
         cells = np.asarray(cells, dtype=np.float64).reshape(-1, 3)
-        R, t = _planar(T_world_vehicle)  # p_world = R p_vehicle + t
-        offset = np.array([x_ref_m, y_ref_m])
-        world = (cells[:, :2] - offset) @ R.T + t
+        R, _ = _planar(T_world_vehicle)  # p_world = R p_ground + foot
+        camera_in_vehicle = np.array([-x_ref_m, -y_ref_m, camera_height_m, 1.0])
+        t = (np.asarray(T_world_vehicle, np.float64) @ camera_in_vehicle)[:2]
+        world = cells[:, :2] @ R.T + t
         past = [f for f in self.frames[-cfg.history_frames:]] if cfg.history_frames else []
         self.frames = past + [np.concatenate([world, cells[:, 2:3]], axis=1)]
         if not past:
             return cells
         old = np.concatenate(past, axis=0)
-        local = (old[:, :2] - t) @ R + offset
+        local = (old[:, :2] - t) @ R
         every = np.concatenate([cells, np.concatenate([local, old[:, 2:3]], axis=1)], axis=0)
         c = cfg.cell_m
         x0, y0 = -cfg.window_half_width_m, -cfg.history_behind_m

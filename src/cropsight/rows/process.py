@@ -177,7 +177,8 @@ def process(
     cells = crop_ground_cells(points, edges.vegetation, T, config.follow)
     if frame.pose is not None and config.follow.history_frames > 0:
         cells = state.cell_history.merge(cells, frame.pose, config.navigation.robot_offset_right_m,
-                                         config.navigation.robot_offset_forward_m)
+                                         config.navigation.robot_offset_forward_m,
+                                         camera_height_m=float(T[2, 3]))
     row = fit_followed_row(cells, config.follow, x_ref_m=config.navigation.robot_offset_right_m,
                            y_ref_m=config.navigation.robot_offset_forward_m)
     debug = {}
