@@ -11,9 +11,9 @@ camera for greenhouse). Sets are cached as pickles under ``user_cache_dir()/benc
 (``$CROPSIGHT_CACHE``), keyed by app, setting, size, scale and the cropsight version.
 
 Real sets in ``$CROPSIGHT_DATA`` or ``../shared/data`` when present (default setting only;
-skipped when absent): CRBD (``crbd-odd``, CRDA of the detected rows, 002_/CRBD's metric),
-CWFID (``cwfid-train``, vegetation IoU of our pixel classifier by 5-fold cross-validation
-and of ExG + Otsu, against the masks) and PEESE lettuce
+skipped when absent): CRBD (``crbd-odd``, CRDA of the detected rows and of a naive
+baseline, all images), CWFID (``cwfid-train``, vegetation IoU of our pixel classifier
+by 5-fold cross-validation and of ExG + Otsu, against the masks) and PEESE lettuce
 (``peese-lettuce-rgbd``: the greenhouse app end to end on the 5 dated RealSense frames,
 plant count and median height; no hand-measured truth, intrinsics assumed).
 
@@ -65,6 +65,7 @@ PAPER = {
     ("rows", "d error mean (cm)"): "3.85 O / 3.00 S, closed-loop d (002_)",
     ("rows", "d error SD (cm)"): "2.44 O / 1.92 S, closed-loop d (002_)",
     ("rows", "CRDA on CRBD"): "-",
+    ("rows", "CRDA on CRBD, naive ExG column peaks"): "-",
     ("weeding", "segmentation success (%)"): "96.6 broccoli / 92.4 lettuce, fusion (003_)",
     ("weeding", "extraction recall (%)"): "93.9 broccoli / 95.2 lettuce (003_)",
     ("weeding", "crop recall (%)"): "91.7 broccoli / 90.8 lettuce (003_)",
@@ -294,22 +295,26 @@ def bench_rows(items: list[Any], setting: str) -> list[BenchRow]:
            ("d error mean (cm)", 100 * d, n_d), ("d error SD (cm)", 100 * _nanstd(e), n_d)]
     root = data_root()
     if setting == "default" and root is not None and (root / "crbd-odd").is_dir():
-        out.append(("CRDA on CRBD", *_crbd_crda(root / "crbd-odd", len(items))))
+        out += _crbd_crda(root / "crbd-odd")
     return _rows_out("rows", setting, out)
 
 
-def _crbd_crda(root: Path, limit: int) -> tuple[float, int]:
+def _crbd_crda(root: Path) -> list[tuple[str, float, int]]:
+    """CRDA over all CRBD images of our row lines and of the naive baseline (ExG column
+    peaks tracked bottom-up, :func:`~cropsight.rows.row_lines.naive_row_lines`)."""
     import cv2
 
     from cropsight.eval.metrics import crda_crbd, read_crbd_gt
-    from cropsight.rows.row_lines import detect_row_lines
+    from cropsight.rows.row_lines import detect_row_lines, naive_row_lines
 
-    scores = []
-    for path in sorted((root / "images").iterdir())[: max(limit, 1)]:
+    ours, naive = [], []
+    for path in sorted((root / "images").iterdir()):
         rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
-        scores.append(crda_crbd(detect_row_lines(rgb).u_px,
-                                read_crbd_gt(root / "gt" / f"{path.stem}.crp")))
-    return float(np.mean(scores)), len(scores)
+        gt = read_crbd_gt(root / "gt" / f"{path.stem}.crp")
+        ours.append(crda_crbd(detect_row_lines(rgb).u_px, gt))
+        naive.append(crda_crbd(naive_row_lines(rgb).u_px, gt))
+    return [("CRDA on CRBD", float(np.mean(ours)), len(ours)),
+            ("CRDA on CRBD, naive ExG column peaks", float(np.mean(naive)), len(naive))]
 
 
 def bench_weeding(items: list[Any], setting: str) -> list[BenchRow]:
