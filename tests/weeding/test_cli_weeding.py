@@ -57,8 +57,11 @@ def test_train_weeding_on_a_labelled_recording(tmp_path):
         out[cls == WeedingClass.WEED] = 2
         cv2.imwrite(str(labels / f.name), out)
     cfg = tmp_path / "weeding.yaml"
-    cfg.write_text(WeedingConfig().replace(classifier={"cv_folds": 2, "boosting_rounds": 5,
-                                                       "forest_trees": 5}).to_yaml())
+    # the colour fill only: with the unfiltered-depth fill this 2-frame recording's leaves
+    # are all on crops (one class for the leaf layer)
+    cfg.write_text(WeedingConfig().replace(
+        segmentation={"fill_from_unfiltered_depth": False},
+        classifier={"cv_folds": 2, "boosting_rounds": 5, "forest_trees": 5}).to_yaml())
     model = tmp_path / "m.pkl"
     res = CliRunner().invoke(app, ["train", "weeding", "--images", str(rec), "--labels",
                                    str(labels), "--config", str(cfg), "--out", str(model)])

@@ -143,3 +143,37 @@ def test_lower_envelope_finds_the_soil_under_a_dense_canopy():
                             PreprocessConfig(use_usable_area=False))
     same = segment_vegetation(flat, config=SegmentationConfig(mode="depth", lower_envelope=True))
     assert same.ground.ok and np.nanmax(np.abs(same.height_m)) < 1e-3
+
+def test_pixels_the_neighbour_count_removed_take_the_fusion_rule_on_unfiltered_depth():
+    """A crop whose rim the neighbour count would drop, painted soil-brown on its rim so the
+    colour rule alone calls it ground: where its unfiltered depth passes Eq. 5 it is
+    vegetation again, unless its P(ground) is at or above fill_max_p_ground; a shape
+    mismatch raises."""
+    import cv2
+
+    from cropsight.weeding.preprocess import prefilter_depth
+
+    bed = make_bed(0)
+    crop = bed.crop_mask.astype(np.uint8)
+    ring = crop.astype(bool) & ~cv2.erode(crop, np.ones((5, 5), np.uint8)).astype(bool)
+    rgb = bed.rgb.copy()
+    rgb[ring] = (110, 120, 70)  # leaf edge blended with soil: P(ground) 0.65 by colour
+    unfiltered = prefilter_depth(bed.depth, CAMERA, rgb)
+    cloud = unfiltered.masked(~ring)  # as if the neighbour count had removed the rim
+    fusion = SegmentationConfig(mode="fusion")
+    raw = segment_vegetation(cloud, config=fusion, unfiltered=unfiltered)
+    colour = segment_vegetation(cloud, config=fusion)  # P(ground) > 0.5: not vegetation
+    strict = segment_vegetation(cloud, config=fusion.replace(fill_max_p_ground=0.6),
+                                unfiltered=unfiltered)
+    from cropsight.cloud import height_above_plane
+
+    h = height_above_plane(unfiltered, raw.ground.normal, raw.ground.offset_m)
+    high = ring & (h / (1 + raw.p_ground) > fusion.height_threshold_m)  # Eq. 5 on raw depth
+    assert high.sum() > 100
+    assert raw.vegetation[high].mean() > 0.95 and raw.vegetation[ring & ~high].mean() < 0.05
+    assert colour.vegetation[ring].mean() < 0.05 and strict.vegetation[ring].mean() < 0.05
+    assert _crop_iou(raw, bed) > _crop_iou(colour, bed)
+    with pytest.raises(InputError, match="unfiltered cloud"):
+        segment_vegetation(cloud, config=fusion, unfiltered=Cloud.from_depth(
+            bed.depth[:-1], Intrinsics.from_fov(bed.depth.shape[1], bed.depth.shape[0] - 1,
+                                                hfov_deg=70.0)))

@@ -46,7 +46,7 @@ from cropsight.weeding.leaves import leaf_gradient, segment_leaves
 from cropsight.weeding.overlay import draw_weeding_overlay
 from cropsight.weeding.pipeline import WeedingPipeline, merge_crop_pieces, process_weeding
 from cropsight.weeding.planting import CropRows, fit_crop_rows
-from cropsight.weeding.preprocess import preprocess_depth, register_colour_to_depth
+from cropsight.weeding.preprocess import prefilter_depth, preprocess_depth, register_colour_to_depth
 from cropsight.weeding.result import Plant, WeedingResult, observation_records
 from cropsight.weeding.segmentation import Segmentation, segment_vegetation
 from cropsight.weeding.stems import (
@@ -81,8 +81,8 @@ __all__ = [
     "ClassifierConfig", "ExtractionConfig", "LeafConfig", "PreprocessConfig",
     "SegmentationConfig", "StemRefineConfig", "ToolConfig", "VeinConfig", "WeedingConfig",
     "PlantExtraction", "above_ground_map", "extract_plants", "mexican_hat_responses",
-    "WeedingPipeline", "process_weeding", "merge_crop_pieces", "preprocess_depth",
-    "register_colour_to_depth",
+    "WeedingPipeline", "process_weeding", "merge_crop_pieces", "prefilter_depth",
+    "preprocess_depth", "register_colour_to_depth",
     "Plant", "WeedingResult", "observation_records", "Segmentation", "segment_vegetation",
     "IrlsCentre", "ground_to_tool", "irls_centre", "segment_weights", "stems_to_ground",
     "CLASSIFIER_NAMES", "ComparisonRow", "CropClassifier", "compare_classifiers",

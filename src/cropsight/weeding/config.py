@@ -116,6 +116,18 @@ class SegmentationConfig(StageConfig):
         "points removed by the neighbour count) within this of depth vegetation take the "
         "colour rule, px; 0 = depth pixels only (003_)",
     )
+    fill_from_unfiltered_depth: bool = Field(
+        True,
+        description="fusion: pixels near depth vegetation whose depth the neighbour count "
+        "removed (depth edges of lobed, overlapping leaves, not only flying pixels) take the "
+        "fusion rule on their unfiltered depth, unless colour calls them ground with "
+        "P ≥ fill_max_p_ground; False = only the colour rule fills them",
+    )
+    fill_max_p_ground: float = Field(
+        0.9, gt=0, le=1,
+        description="unfiltered-depth fill: pixels with P(ground | colour) at or above this "
+        "stay ground (flying pixels on the soil side of a leaf edge)",
+    )
     ground_stride_px: int = Field(
         2, ge=1, description="the ground is fitted on every n-th row and column (speed), px"
     )

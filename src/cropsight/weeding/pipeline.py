@@ -10,7 +10,7 @@ import numpy as np
 
 from cropsight.camera.frame import Frame
 from cropsight.camera.intrinsics import Intrinsics
-from cropsight.cloud.filters import usable_area_mask
+from cropsight.cloud.filters import neighbour_count_filter, usable_area_mask
 from cropsight.errors import ConfigError, InputError
 from cropsight.threads import threads_limit
 from cropsight.vision.colour_logistic import ColourLogisticModel
@@ -18,7 +18,7 @@ from cropsight.vision.indices import check_rgb
 from cropsight.weeding.config import WeedingConfig
 from cropsight.weeding.extraction import above_ground_map, extract_plants, regroup_at_crowns
 from cropsight.weeding.planting import fit_crop_rows
-from cropsight.weeding.preprocess import preprocess_depth, register_colour_to_depth
+from cropsight.weeding.preprocess import prefilter_depth, register_colour_to_depth
 from cropsight.weeding.result import Plant, WeedingResult
 from cropsight.weeding.segmentation import segment_vegetation
 from cropsight.weeding.stems import (
@@ -107,12 +107,14 @@ class WeedingPipeline:
         saturated = float(np.mean(np.all(rgb >= pre.saturation_level, axis=2)))
         if saturated > pre.max_saturated_ratio:
             return self._fail(frame.t_s, f"colour image saturated ({saturated:.0%} of pixels)", t0)
-        cloud = preprocess_depth(depth, camera, rgb, pre)
+        unfiltered = prefilter_depth(depth, camera, rgb, pre)
+        cloud = neighbour_count_filter(unfiltered, pre.neighbour_count) if (
+            pre.use_neighbour_count) else unfiltered
         valid_ratio = cloud.n_valid / depth.size
         if valid_ratio < pre.min_valid_ratio:
             return self._fail(frame.t_s, f"too little valid depth after filtering "
                               f"({valid_ratio:.1%} of pixels)", t0)
-        seg = segment_vegetation(cloud, self.colour_model, cfg.segmentation)
+        seg = segment_vegetation(cloud, self.colour_model, cfg.segmentation, unfiltered)
         if not seg.ok or seg.ground is None or not seg.ground.ok:
             return self._fail(frame.t_s, seg.reason or "no ground plane", t0,
                               segmentation_mode=seg.mode)

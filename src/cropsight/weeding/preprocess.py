@@ -18,7 +18,7 @@ from cropsight.errors import InputError
 from cropsight.vision.indices import check_rgb
 from cropsight.weeding.config import PreprocessConfig
 
-__all__ = ["preprocess_depth", "register_colour_to_depth"]
+__all__ = ["prefilter_depth", "preprocess_depth", "register_colour_to_depth"]
 
 _QUANTILE_STRIDE = 4  # every n-th row/column feeds the sensor-height quantile
 
@@ -27,12 +27,26 @@ def preprocess_depth(
     depth: np.ndarray, camera: Intrinsics, color: np.ndarray | None = None,
     config: PreprocessConfig | None = None,
 ) -> Cloud:
-    """(H, W) float32 m depth (NaN = none) → camera-frame Cloud after Eq. 1–3.
+    """(H, W) float32 m depth (NaN = none) → camera-frame Cloud after Eq. 1–3
+    (:func:`prefilter_depth`, then the neighbour count when ``use_neighbour_count``)."""
+    cfg = config if config is not None else PreprocessConfig()
+    cloud = prefilter_depth(depth, camera, color, cfg)
+    if cfg.use_neighbour_count:
+        cloud = neighbour_count_filter(cloud, cfg.neighbour_count)
+    return cloud
+
+
+def prefilter_depth(
+    depth: np.ndarray, camera: Intrinsics, color: np.ndarray | None = None,
+    config: PreprocessConfig | None = None,
+) -> Cloud:
+    """(H, W) float32 m depth (NaN = none) → camera-frame Cloud after Eq. 1–2.
 
     The range cut-off keeps min_depth < z < sensor height + margin (Eq. 2), the height
     given or estimated as a high quantile of the depths (the soil); the usable-area
-    circle (Eq. 1) is scaled from 512×424 to the image; the 5×5 neighbour count (Eq. 3)
-    removes flying pixels. ``color`` (H, W, 3) uint8 RGB, registered to the depth, rides along.
+    circle (Eq. 1) is scaled from 512×424 to the image (the 5×5 neighbour count of Eq. 3,
+    which removes flying pixels, is :func:`preprocess_depth`'s). ``color`` (H, W, 3) uint8
+    RGB, registered to the depth, rides along.
     """
     cfg = config if config is not None else PreprocessConfig()
     if color is not None:
@@ -56,8 +70,6 @@ def preprocess_depth(
     )
     if cfg.use_usable_area:
         cloud = usable_area(cloud, cfg.usable_area)
-    if cfg.use_neighbour_count:
-        cloud = neighbour_count_filter(cloud, cfg.neighbour_count)
     return cloud
 
 

@@ -48,16 +48,17 @@ class Segmentation:
     plant_height_m: float = float("nan")
 
 
-def _fill_missing_depth(veg: np.ndarray, valid: np.ndarray, colour_veg: np.ndarray,
+def _fill_missing_depth(veg: np.ndarray, valid: np.ndarray, fill_veg: np.ndarray,
                         distance_px: int) -> np.ndarray:
     """Pixels without depth (sensor drop-outs at leaf edges and on thin lobes, flying pixels
-    removed by the neighbour count) within ``distance_px`` of depth vegetation take the
-    colour rule; 0 = off."""
+    removed by the neighbour count) within ``distance_px`` of depth vegetation take
+    ``fill_veg`` (H, W) bool (the colour rule, or the fusion rule on unfiltered depth);
+    0 = off."""
     if distance_px <= 0 or not veg.any():
         return veg
     k = 2 * distance_px + 1
     near = cv2.dilate(veg.astype(np.uint8), np.ones((k, k), np.uint8)).astype(bool)
-    return veg | (near & ~valid & colour_veg)
+    return veg | (near & ~valid & fill_veg)
 
 
 def _lower_envelope_fit(cloud: Cloud, first: GroundFit, weights, cfg: SegmentationConfig
@@ -93,12 +94,15 @@ def _quantile(values: np.ndarray, q: float) -> float:
 
 def segment_vegetation(
     cloud: Cloud, colour_model: ColourLogisticModel | None = None,
-    config: SegmentationConfig | None = None,
+    config: SegmentationConfig | None = None, unfiltered: Cloud | None = None,
 ) -> Segmentation:
     """Segment vegetation in a camera-frame cloud (with registered ``cloud.color``).
 
     ``colour_model`` defaults to :meth:`ColourLogisticModel.default` with the configured
-    space. Scene-level failure (no plane, no colour for a colour mode) → ``ok=False``.
+    space. ``unfiltered``: the same grid before the neighbour count
+    (:func:`~cropsight.weeding.preprocess.prefilter_depth`), for
+    ``fill_from_unfiltered_depth``; None = the colour rule fills. Scene-level failure (no
+    plane, no colour for a colour mode) → ``ok=False``.
     """
     cfg = config if config is not None else SegmentationConfig()
     if not isinstance(cloud, Cloud) or cloud.frame != "camera":
@@ -147,7 +151,16 @@ def segment_vegetation(
         else:
             veg = (height / weights) > cfg.height_threshold_m
     if mode != "depth":
-        veg = _fill_missing_depth(veg, cloud.valid, colour_veg, cfg.fill_missing_depth_px)
+        fill_veg = colour_veg
+        if cfg.fill_from_unfiltered_depth and unfiltered is not None:
+            if unfiltered.shape != shape:
+                raise InputError(f"unfiltered cloud is {unfiltered.shape}, cloud is {shape}")
+            raw_h = height_above_plane(unfiltered, ground.normal, ground.offset_m)
+            with np.errstate(invalid="ignore"):
+                raw_veg = unfiltered.valid & ((raw_h / weights) > cfg.height_threshold_m) & (
+                    p_ground < cfg.fill_max_p_ground)
+            fill_veg = np.where(unfiltered.valid, raw_veg, colour_veg)
+        veg = _fill_missing_depth(veg, cloud.valid, fill_veg, cfg.fill_missing_depth_px)
     if mode in ("fusion", "depth"):
         return Segmentation(True, "", veg, height, p_ground, ground, mode)
     # auto: compare the plants' height with the soil roughness (colour labels both)
