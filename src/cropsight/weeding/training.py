@@ -30,26 +30,33 @@ _RGB_WEED = (255, 0, 0)
 DAT_BINS = ((3.0, 7.0), (8.0, 12.0), (13.0, 17.0), (18.0, 22.0), (23.0, 27.0))
 
 
-def scene_training_set(n_scenes: int, crop: str = "lettuce", seed: int = 0,
-                       config: WeedingConfig | None = None):
-    """Render ``n_scenes`` synthetic beds; returns (X (N, 61), y (N,) bool, per-scene info).
-
-    ``config`` defaults to the canopy-and-leaves pipeline (``extract_leaves=True``)."""
+def _processed_beds(n_scenes: int, crop: str, seed: int, pipe: WeedingPipeline):
+    """Yield (scene index, days after transplanting, weather, SynthWeeding sample,
+    WeedingResult) for ``n_scenes`` synthetic beds cycling through DAT_BINS and, every
+    len(DAT_BINS) scenes, the weather; bed i is rendered with seed ``seed + i``."""
     from cropsight.synth.weeding import WeedingSceneConfig, render_weeding
 
     if n_scenes < 1:
         raise InputError(f"need at least one scene, got {n_scenes}")
-    cfg = config if config is not None else WeedingConfig(extract_leaves=True)
-    pipe = WeedingPipeline(cfg, always_features=True)
     rng = np.random.default_rng(seed)
-    xs, ys, info = [], [], []
     for i in range(n_scenes):
         lo, hi = DAT_BINS[i % len(DAT_BINS)]
         dat = float(rng.uniform(lo, hi))
         weather = "sunny" if (i // len(DAT_BINS)) % 2 else "cloudy"
         sample = render_weeding(WeedingSceneConfig(
             crop=crop, days_after_transplanting=dat, weather=weather), seed=seed + i)
-        res = pipe.process(sample.render.to_frame())
+        yield i, dat, weather, sample, pipe.process(sample.render.to_frame())
+
+
+def scene_training_set(n_scenes: int, crop: str = "lettuce", seed: int = 0,
+                       config: WeedingConfig | None = None):
+    """Render ``n_scenes`` synthetic beds; returns (X (N, 61), y (N,) bool, per-scene info).
+
+    ``config`` defaults to the canopy-and-leaves pipeline (``extract_leaves=True``)."""
+    cfg = config if config is not None else WeedingConfig(extract_leaves=True)
+    pipe = WeedingPipeline(cfg, always_features=True)
+    xs, ys, info = [], [], []
+    for i, dat, weather, sample, res in _processed_beds(n_scenes, crop, seed, pipe):
         if res.features is None or not res.plants:
             info.append({"scene": i, "dat": dat, "weather": weather, "plants": 0})
             continue
@@ -69,21 +76,10 @@ def scene_feature_sets(n_scenes: int, crop: str = "lettuce", seed: int = 0,
     """For 003_'s two-layer classifier: per synthetic bed its PlantFeatures, the (K,) crop
     label of each plant and the (L,) crop label of each leaf (most of its pixels on a true
     crop). Leaves are always extracted. Returns (features, plant labels, leaf labels)."""
-    from cropsight.synth.weeding import WeedingSceneConfig, render_weeding
-
-    if n_scenes < 1:
-        raise InputError(f"need at least one scene, got {n_scenes}")
     cfg = (config if config is not None else WeedingConfig()).replace(extract_leaves=True)
     pipe = WeedingPipeline(cfg, always_features=True)
-    rng = np.random.default_rng(seed)
     feats, plant_y, leaf_y = [], [], []
-    for i in range(n_scenes):
-        lo, hi = DAT_BINS[i % len(DAT_BINS)]
-        dat = float(rng.uniform(lo, hi))
-        weather = "sunny" if (i // len(DAT_BINS)) % 2 else "cloudy"
-        sample = render_weeding(WeedingSceneConfig(
-            crop=crop, days_after_transplanting=dat, weather=weather), seed=seed + i)
-        res = pipe.process(sample.render.to_frame())
+    for _, _, _, sample, res in _processed_beds(n_scenes, crop, seed, pipe):
         if res.features is None or not res.plants:
             continue
         n_crop = len(sample.truth.plant_heights_m)
