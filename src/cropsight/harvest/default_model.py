@@ -16,7 +16,6 @@ mismatch and never loads a mismatched pickle silently.
 
 from __future__ import annotations
 
-import json
 import logging
 from importlib import resources
 from pathlib import Path
@@ -41,11 +40,10 @@ from cropsight.harvest.model import (
     save_model,
     train_model,
     user_cache_dir,
-    versions_match,
 )
 from cropsight.synth.harvest import HarvestClass, HarvestSceneConfig, render_harvest
 from cropsight.synth.photometry import Photometry
-from cropsight.vision.model_store import load_or_retrain
+from cropsight.vision.model_store import load_or_retrain, recorded_versions_match
 
 __all__ = [
     "TRAIN_WIDTH_PX",
@@ -194,17 +192,6 @@ def cached_model_path() -> Path:
     return user_cache_dir() / "harvest" / key / DEFAULT_MODEL_NAME
 
 
-def _matching(path: Path) -> tuple[bool, str]:
-    meta = path.with_name(path.name + ".json")
-    if not path.is_file() or not meta.is_file():
-        return False, "absent"
-    try:
-        recorded = json.loads(meta.read_text(encoding="utf-8")).get("versions", {})
-    except (OSError, json.JSONDecodeError) as exc:
-        return False, f"unreadable metadata ({exc})"
-    return versions_match(recorded)
-
-
 def default_model(*, retrain_scenes: int = DEFAULT_TRAIN_SCENES) -> HarvestModel:
     """The default (synthetic-trained) model, loaded or retrained as the module docstring says
     (the sequence is :func:`cropsight.vision.model_store.load_or_retrain`)."""
@@ -214,5 +201,5 @@ def default_model(*, retrain_scenes: int = DEFAULT_TRAIN_SCENES) -> HarvestModel
         load=lambda path: load_model(path, allow_version_mismatch=False),
         retrain=lambda: train_default_model(scenes=retrain_scenes),
         save=lambda model, path: save_model(model, path), cache_path=cached,
-        matching=_matching, log=log, load_errors=(ConfigError,),
+        matching=recorded_versions_match, log=log, load_errors=(ConfigError,),
     )
