@@ -127,3 +127,44 @@ def test_peese_lettuce_runs_end_to_end(dataset):
     first = rows["PEESE median plant height, first day (mm)"][0]
     last = rows["PEESE median plant height, last day (mm)"][0]
     assert 5 < first < last < 400  # two weeks of growth
+
+
+def test_weeding_segmentation_success_is_eq10_on_the_crop():
+    from cropsight.eval.bench import weeding_segmentation_success
+    from cropsight.synth.weeding import WeedingClass
+
+    labels = np.full((10, 10), WeedingClass.SOIL, np.uint8)
+    labels[2:6, 2:6] = WeedingClass.CROP  # 16 crop pixels
+    labels[7:9, 7:9] = WeedingClass.WEED
+    veg = labels != WeedingClass.SOIL  # crop and weed found: weeds are not counted
+    assert weeding_segmentation_success(veg, labels) == 1.0
+    veg[2:6, 2] = False  # 12 of 16: IoU 0.75 is not above 0.75
+    assert weeding_segmentation_success(veg, labels) == 0.0
+    veg[2, 2] = True  # 13 / 16 = 0.81
+    assert weeding_segmentation_success(veg, labels) == 1.0
+    veg[0, :] = True  # 10 soil pixels more: 13 / 26
+    assert weeding_segmentation_success(veg, labels) == 0.0
+    assert weeding_segmentation_success(None, labels) == 0.0
+
+
+def test_weeding_bench_rows_and_crops_cut_by_the_view(monkeypatch, tmp_path):
+    from types import SimpleNamespace
+
+    from cropsight.eval.bench import _on_crop_out_of_view
+
+    monkeypatch.setenv("CROPSIGHT_DATA", str(tmp_path))  # no CWFID here
+    rows = {r.metric: r for r in run_bench(("weeding",), frames=1, settings=("hard",),
+                                           scale=0.5)}
+    assert {"segmentation success (%)", "segmentation success, fusion (%)",
+            "segmentation success, colour (%)", "segmentation success, depth (%)",
+            "crop recall (%)", "FDR (%)", "stem MAE (mm)"} <= set(rows)
+    assert rows["crop recall (%)"].n >= 1 and 0 <= rows["FDR (%)"].ours <= 100
+    # a crop detection on crop 2 (stem out of view) is left out; on crop 1 or a weed it is not
+    labels = np.array([[1, 1, 2, 2, 3, 3]])
+    item = SimpleNamespace(instances=np.array([[1, 1, 2, 2, 3, 3]]),
+                           truth={"plant_heights_m": [0.1, 0.1],
+                                  "stem_pixels": [[0.5, 0.0], [None, None]]})
+    assert _on_crop_out_of_view({"plant_id": 2, "is_crop": True}, labels, item)
+    assert not _on_crop_out_of_view({"plant_id": 1, "is_crop": True}, labels, item)
+    assert not _on_crop_out_of_view({"plant_id": 3, "is_crop": True}, labels, item)  # weed
+    assert not _on_crop_out_of_view({"plant_id": 2, "is_crop": False}, labels, item)

@@ -152,6 +152,10 @@ def test_two_layer_classifier_round_trip(tmp_path):
     np.testing.assert_allclose(back.predict_proba(test[1][0]), clf.predict_proba(test[1][0]))
     with pytest.raises(InputError, match="matching lists"):
         CropClassifier().fit_two_layer([], [], [])
+    # every leaf on a crop (weed leaves too small to extract): the leaf layer cannot learn
+    with pytest.raises(InputError, match=r"all \d+ extracted leaves lie on crops.*--layers 1"):
+        CropClassifier(ClassifierConfig(model="lr")).fit_two_layer(
+            [s[0] for s in sets], [s[1] for s in sets], [np.ones_like(s[2]) for s in sets])
 
 
 def test_fast_boosting_after_an_early_stop():

@@ -58,7 +58,7 @@ def test_train_weeding_on_a_labelled_recording(tmp_path):
         cv2.imwrite(str(labels / f.name), out)
     cfg = tmp_path / "weeding.yaml"
     # the colour fill only: with the unfiltered-depth fill this 2-frame recording's leaves
-    # are all on crops (one class for the leaf layer)
+    # are all on crops (one class for the leaf layer: an InputError, tested below)
     cfg.write_text(WeedingConfig().replace(
         segmentation={"fill_from_unfiltered_depth": False},
         classifier={"cv_folds": 2, "boosting_rounds": 5, "forest_trees": 5}).to_yaml())
@@ -84,6 +84,15 @@ def test_train_weeding_on_a_labelled_recording(tmp_path):
     assert clf.leaf_model is not None and clf.with_leaves
     one = CropClassifier.load(model)
     assert one.leaf_model is None and not one.with_leaves  # the config's canopy features
+    # with the unfiltered-depth fill (the default) every extracted leaf of this small
+    # recording lies on a crop: the leaf layer cannot be trained, and the error says why
+    fill = tmp_path / "fill.yaml"
+    fill.write_text(WeedingConfig().replace(classifier={"cv_folds": 2}).to_yaml())
+    one_class = CliRunner().invoke(app, ["train", "weeding", "--images", str(rec), "--labels",
+                                         str(labels), "--config", str(fill), "--out",
+                                         str(tmp_path / "no.pkl"), "--layers", "2"])
+    assert one_class.exit_code != 0 and "leaves lie on crops" in one_class.output
+    assert "--layers 1" in one_class.output
     bad = CliRunner().invoke(app, ["train", "weeding", "--layers", "3"])
     assert bad.exit_code != 0
 

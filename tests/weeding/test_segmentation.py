@@ -79,6 +79,21 @@ def test_auto_falls_back_to_colour_at_early_growth():
     assert _crop_iou(seg, bed) > 0.85
 
 
+def test_auto_keeps_fusion_when_low_weeds_outnumber_the_crop():
+    """150 weeds 20 mm high, two 100 mm crops of 11 % of the vegetation: the plants are
+    well above the 10 mm ridges, so auto stays on fusion (q0.9 of the colour-vegetation
+    heights read the weeds' 34 mm < 2 × roughness; the tallest 2 % read the crop's 88 mm)."""
+    bed = make_bed(6, n_weeds=150, weed_height_m=0.02, ridge_amplitude_m=0.01,
+                   crop_radius_m=0.05)
+    cloud = preprocess_depth(bed.depth, CAMERA, bed.rgb)
+    seg = segment_vegetation(cloud)
+    assert seg.ok and seg.mode == "fusion", seg.reason
+    assert seg.plant_height_m > 0.07 and seg.plant_height_m > 2 * seg.roughness_m
+    assert _crop_iou(seg, bed) > 0.85
+    weeds_height = segment_vegetation(cloud, config=SegmentationConfig(plant_height_quantile=0.9))
+    assert weeds_height.mode == "colour" and weeds_height.plant_height_m < 0.04
+
+
 def test_degenerate_inputs():
     bed = make_bed(5)
     nan_cloud = Cloud.from_depth(np.full(CAMERA.shape, np.nan, np.float32), CAMERA, bed.rgb)

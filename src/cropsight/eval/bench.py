@@ -38,7 +38,8 @@ from cropsight.errors import InputError
 __all__ = ["BenchRow", "BenchSpec", "BENCHES", "BENCH_FIRST_SEED", "SETTINGS", "PAPER",
            "bench_set", "bench_cache_dir", "run_bench", "markdown_table", "data_root",
            "scene_frame", "harvest_scene", "rows_scene", "weeding_scene", "greenhouse_scene",
-           "cwfid_vegetation_iou", "peese_lettuce", "linear_fit_r2", "PEESE_INTRINSICS"]
+           "cwfid_vegetation_iou", "peese_lettuce", "weeding_segmentation_success",
+           "WEEDING_COMPARED_MODES", "linear_fit_r2", "PEESE_INTRINSICS"]
 
 SETTINGS = ("default", "hard")
 #: first scene seed per application (see the module docstring)
@@ -67,6 +68,9 @@ PAPER = {
     ("rows", "CRDA on CRBD"): "-",
     ("rows", "CRDA on CRBD, naive ExG column peaks"): "-",
     ("weeding", "segmentation success (%)"): "96.6 broccoli / 92.4 lettuce, fusion (003_)",
+    ("weeding", "segmentation success, fusion (%)"): "96.6 broccoli / 92.4 lettuce (003_)",
+    ("weeding", "segmentation success, colour (%)"): "77.4 broccoli / 81.2 lettuce (003_)",
+    ("weeding", "segmentation success, depth (%)"): "89.6 broccoli / 74.2 lettuce (003_)",
     ("weeding", "extraction recall (%)"): "93.9 broccoli / 95.2 lettuce (003_)",
     ("weeding", "crop recall (%)"): "91.7 broccoli / 90.8 lettuce (003_)",
     ("weeding", "FDR (%)"): "1.1 broccoli / 4.0 lettuce (003_)",
@@ -318,48 +322,96 @@ def _crbd_crda(root: Path) -> list[tuple[str, float, int]]:
 
 
 def bench_weeding(items: list[Any], setting: str) -> list[BenchRow]:
-    """003_: segmentation success (crop-pixel IoU > 0.75, Eq. 10), extraction recall (every
-    detected plant, before classification), crop recall (plants classified crop by the
-    shipped classifier of the scene's crop), FDR (of those),
-    stem MAE (mm); CWFID vegetation IoU (real) in the default setting when present."""
-    from cropsight.eval.metrics import iou
+    """003_: segmentation success (crop-pixel IoU > 0.75, Eq. 10) of the pipeline's own mode
+    (auto) and of fusion, colour-only and depth-only (003_ Table 1 compares them),
+    extraction recall (every detected plant, before classification), crop recall (plants
+    classified crop by the shipped classifier of the scene's crop) and FDR pooled over the
+    set (as ``benchmarks/bench_weeding.py``), stem MAE (mm); CWFID vegetation IoU (real) in
+    the default setting when present.
+
+    A crop detection that lies on a true crop plant whose stem is out of view (a plant cut
+    by the image border) is neither a true nor a false discovery: its stem cannot be
+    scored, and it is no weed (``benchmarks/bench_weeding.py`` counts it the same way).
+    """
     from cropsight.eval.scoring import weeding_errors
-    from cropsight.synth.weeding import WeedingClass
     from cropsight.weeding import WeedingConfig, WeedingPipeline
 
     # each scene is classified with the shipped classifier of its crop (003_ trains one per
     # species); the crop is the scene config's, redrawn from the item's seed
     pipelines: dict[str, Any] = {}
+    modes = {m: WeedingPipeline(WeedingConfig().replace(segmentation={"mode": m}))
+             for m in WEEDING_COMPARED_MODES}
     first = BENCH_FIRST_SEED["weeding"] + SETTING_SEED_STEP * SETTINGS.index(setting)
-    success, extraction, recall, fdr, stem = [], [], [], [], []
+    success: dict[str, list[float]] = {m: [] for m in ("auto", *modes)}
+    extraction, stem = [], []
+    counts = np.zeros(3, np.int64)  # true crops in view, matched crop detections, detections
     for i, item in enumerate(items):
         crop = weeding_scene(np.random.default_rng(first + i), setting, 1.0).crop
         if crop not in pipelines:
             pipelines[crop] = WeedingPipeline(WeedingConfig(default_crop=crop))
         res = pipelines[crop].process(item.frame)
-        # 003_ Eq. 10 scores crop plant pixels: labelled weed pixels are left out of the
-        # segmentation (as in benchmarks/bench_weeding.py), crop pixels are the truth.
-        truth_crop = item.labels == WeedingClass.CROP
-        truth_weed = item.labels == WeedingClass.WEED
-        veg = res.vegetation if res.vegetation is not None else np.zeros_like(truth_crop)
-        success.append(float(iou(veg & ~truth_weed, truth_crop) > SEGMENTATION_SUCCESS_IOU))
-        err = weeding_errors(res.to_dict(), item.truth, item.frame.camera.fx)
+        success["auto"].append(weeding_segmentation_success(res.vegetation, item.labels))
+        for m, pipe in modes.items():
+            success[m].append(weeding_segmentation_success(pipe.process(item.frame).vegetation,
+                                                           item.labels))
+        record = res.to_dict()
+        record["plants"] = [p for p in record.get("plants") or []
+                            if not _on_crop_out_of_view(p, res.labels, item)]
+        err = weeding_errors(record, item.truth, item.frame.camera.fx)
         extraction.append(err["extraction_recall_ratio"])
-        recall.append(err["crop_recall_ratio"])
-        fdr.append(err["false_detection_ratio"])
         stem.append(err["stem_error_mm"])
-    s, ns = _nanmean(success)
+        seen = err["crops_count"]
+        matched = round(err["crop_recall_ratio"] * seen) if seen else 0
+        counts += (seen, matched, err["detected_count"])
     x, nx = _nanmean(extraction)
-    r, nr = _nanmean(recall)
-    f, nf = _nanmean(fdr)
     m, nm = _nanmean(stem)
-    out = [("segmentation success (%)", 100 * s, ns), ("extraction recall (%)", 100 * x, nx),
-           ("crop recall (%)", 100 * r, nr), ("FDR (%)", 100 * f, nf), ("stem MAE (mm)", m, nm)]
+    seen, matched, detected = (int(v) for v in counts)
+    out = [(f"segmentation success{'' if k == 'auto' else ', ' + k} (%)", 100 * _nanmean(v)[0],
+            _nanmean(v)[1]) for k, v in success.items()]
+    out += [("extraction recall (%)", 100 * x, nx),
+            ("crop recall (%)", 100 * matched / seen if seen else math.nan, seen),
+            ("FDR (%)", 100 * (detected - matched) / detected if detected else math.nan,
+             detected), ("stem MAE (mm)", m, nm)]
     root = data_root()
     if setting == "default" and root is not None and (root / "cwfid-train").is_dir():
         for method, (value, n) in cwfid_vegetation_iou(root / "cwfid-train").items():
             out.append((f"CWFID vegetation IoU, {method}", value, n))
     return _rows_out("weeding", setting, out)
+
+
+#: segmentation methods scored beside the pipeline's own (auto) in ``bench weeding``
+WEEDING_COMPARED_MODES = ("fusion", "colour", "depth")
+
+
+def weeding_segmentation_success(vegetation: np.ndarray | None, labels: np.ndarray) -> float:
+    """1.0 when the crop-pixel IoU of ``vegetation`` (H, W) bool (None = nothing) against the
+    crop pixels of the class map ``labels`` (H, W) exceeds :data:`SEGMENTATION_SUCCESS_IOU`
+    (003_ Eq. 10), else 0.0. Weed pixels count neither for nor against (as in
+    ``benchmarks/bench_weeding.py``)."""
+    from cropsight.eval.metrics import iou
+    from cropsight.synth.weeding import WeedingClass
+
+    truth_crop = labels == WeedingClass.CROP
+    veg = vegetation if vegetation is not None else np.zeros_like(truth_crop)
+    return float(iou(veg & (labels != WeedingClass.WEED), truth_crop)
+                 > SEGMENTATION_SUCCESS_IOU)
+
+
+def _on_crop_out_of_view(plant: dict[str, Any], labels: np.ndarray | None, item: Any) -> bool:
+    """True for a crop detection most of whose pixels belong to a true crop plant whose stem
+    is outside the image (``item.instances``: crops are 1..P, P = len(plant_heights_m))."""
+    if plant.get("is_crop") is not True or labels is None or item.instances is None:
+        return False
+    n_crop = len(item.truth["plant_heights_m"])
+    inst = item.instances[labels == plant["plant_id"]]
+    if not inst.size:
+        return False
+    votes = np.bincount(inst, minlength=n_crop + 1)
+    owner = int(np.argmax(votes))
+    if not 1 <= owner <= n_crop:
+        return False
+    stem = item.truth["stem_pixels"][owner - 1]
+    return stem[0] is None or not np.all(np.isfinite(np.asarray(stem, np.float64)))
 
 
 def cwfid_vegetation_iou(root: Path, folds: int = 5) -> dict[str, tuple[float, int]]:

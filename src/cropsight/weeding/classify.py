@@ -220,6 +220,13 @@ class CropClassifier:
         LY = np.concatenate([np.asarray(v, bool) for v in ls])
         if LX.shape[0] != LY.shape[0]:
             raise InputError(f"{LX.shape[0]} leaves but {LY.shape[0]} leaf labels")
+        if LY.size and (LY.all() or not LY.any()):
+            which = "crops" if LY.all() else "weeds"
+            raise InputError(
+                f"the leaf layer (003_ §3.6 layer 1) needs leaves of crops and of weeds, but "
+                f"all {LY.size} extracted leaves lie on {which} (weed leaves smaller than "
+                "leaves.min_leaf_area_px are not extracted): label more or larger frames "
+                "with weeds, or train one layer (--layers 1)")
         LX, LY = _check_xy(LX, LY)
         self.leaf_model = make_classifier(self.config.model, self.config).fit(LX, LY)
         keep = [self._leaf_keep(f) for f in sets]

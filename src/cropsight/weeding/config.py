@@ -100,7 +100,10 @@ class SegmentationConfig(StageConfig):
         "farther ones are another surface, such as a floor beside the bed)",
     )
     plant_height_quantile: float = Field(
-        0.9, gt=0, lt=1, description="quantile of colour-vegetation heights taken as plant height"
+        0.98, gt=0, lt=1,
+        description="quantile of colour-vegetation heights taken as plant height (the crop "
+        "is the tallest vegetation but may be under 10 % of it among dense low weeds and "
+        "mixed weed/soil edge pixels: 0.9 read the weeds' height in sunny 40 %-weed beds)",
     )
     early_growth_ratio: float = Field(
         2.0, gt=0,
