@@ -13,6 +13,8 @@ from cropsight.rows.edges import edge_contours
 from cropsight.synth.rows import RowsSceneConfig, render_rows
 
 REPEATS = 15
+#: CRBD's u of the centre of 0-based pixel column 0 (see :func:`crbd`), px
+CRBD_PIXEL_CENTRE_U = 0.5
 #: open-loop frames: (path, robot yaw from the rows (deg), robot x (m)); seeds 100 + i
 OPEN_LOOP_POSES = [
     ("straight", 0.0, 0.0), ("straight", 4.0, 0.08), ("straight", -6.0, -0.1),
@@ -63,7 +65,10 @@ def naive_navigation(rgb: np.ndarray, disparity: np.ndarray) -> tuple[float, flo
 def crbd() -> None:
     """CRDA (Vidović et al. 2016, CRDA.m rule) of our row lines and of the naive baseline
     on CRBD, all images and per half (the first half was used for tuning), with the CPU
-    and wall time per image, ours and naive interleaved."""
+    and wall time per image, ours and naive interleaved. Also with our columns moved by
+    CRBD_PIXEL_CENTRE_U: cropsight's columns have pixel centres at integers, CRBD's u is
+    measured from the left image edge (createGTImage.m draws u on 0-based pixel floor(u),
+    so pixel i spans u in [i, i + 1) and its centre is u = i + 0.5)."""
     import cv2
 
     from cropsight.eval.bench import data_root
@@ -78,6 +83,7 @@ def crbd() -> None:
     methods = {"ours": lambda rgb: detect_row_lines(rgb).u_px,
                "naive": lambda rgb: naive_row_lines(rgb).u_px}
     scores = {name: [] for name in methods}
+    centred = {name: [] for name in methods}
     cpu = {name: [] for name in methods}
     wall = {name: [] for name in methods}
     paths = sorted((root / "images").iterdir())
@@ -93,6 +99,7 @@ def crbd() -> None:
             cpu[name].append(time.process_time() - t_cpu)
             wall[name].append(time.perf_counter() - t_wall)
             scores[name].append(crda_crbd(u, gt))
+            centred[name].append(crda_crbd(u + CRBD_PIXEL_CENTRE_U, gt))
     blas.restore_original_limits()
     half = len(paths) // 2
     for name in methods:
@@ -102,6 +109,11 @@ def crbd() -> None:
               f"per 320x240 image CPU {1000 * np.median(cpu[name]):.1f} ms, wall "
               f"{1000 * np.median(wall[name]):.1f} ms (medians, 1 BLAS thread, load "
               f"{_load_average()}) (target CRDA 0.85)")
+    for name in methods:
+        s = np.array(centred[name])
+        print(f"CRBD CRDA {name}, columns + {CRBD_PIXEL_CENTRE_U} px (CRBD's u of a pixel "
+              f"centre): all {s.mean():.3f}, first half {s[:half].mean():.3f}, second half "
+              f"{s[half:].mean():.3f}")
 
 
 def _load_average() -> str:

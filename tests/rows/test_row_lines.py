@@ -8,7 +8,7 @@ import pytest
 from cropsight.errors import InputError
 from cropsight.eval.metrics import CrbdGroundTruth, crbd_gt_rows, crda_crbd, read_crbd_gt
 from cropsight.rows import RowLinesConfig, detect_row_lines, naive_row_lines
-from cropsight.rows.row_lines import _parabola_offset
+from cropsight.rows.row_lines import _parabola_offset, _profile_index
 
 H, W = 120, 160
 
@@ -40,6 +40,7 @@ def _curved():
 FIT_VARIANTS = {
     "default": RowLinesConfig(),
     "mask": RowLinesConfig(binarise_profile=True, min_band_green_share=0.02),
+    "chromatic": RowLinesConfig(profile_index="exg_chromatic"),
     "polynomial": RowLinesConfig(offset_smoothing=0, spacing_smoothing=0, spacing_degree=1),
 }
 
@@ -81,6 +82,18 @@ def test_detect_row_lines_quadratic_spacing():
     assert error["spline"].max() < 0.05 and error["quadratic"].max() < 0.05
     assert error["line"].max() > 2 * max(error["spline"].max(), error["quadratic"].max())
     assert np.abs(spline.offset_px - c).max() < 1.0
+
+
+def test_profile_index_values():
+    """'exg_rgb' is 2G − R − B of RGB/255 (brightness kept: the same colour ten times
+    darker gives a tenth of the value); 'exg_chromatic' is 2g − r − b of the chromatic
+    coordinates (brightness cancels)."""
+    rgb = np.array([[[50, 200, 100], [5, 20, 10], [0, 0, 0]]], np.uint8)
+    rgb_index = _profile_index(rgb, RowLinesConfig())
+    np.testing.assert_allclose(rgb_index, [[250 / 255, 25 / 255, 0.0]], atol=1e-6)
+    chromatic = _profile_index(rgb, RowLinesConfig(profile_index="exg_chromatic"))
+    np.testing.assert_allclose(chromatic[0, :2], [5.0 / 7.0, 5.0 / 7.0], atol=1e-6)
+    assert rgb_index.dtype == np.float32 and rgb_index.shape == (1, 3)
 
 
 def test_parabola_offset_exact_vertex():
@@ -148,6 +161,6 @@ def test_crbd_crda(dataset):
         rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
         ours.append(crda_crbd(detect_row_lines(rgb).u_px, gt))
         naive.append(crda_crbd(naive_row_lines(rgb).u_px, gt))
-    # measured on these 36 images: ours 0.807, naive 0.518 (all 141: ours 0.833, naive 0.521)
+    # measured on these 36 images: ours 0.826, naive 0.518 (all 141: ours 0.844, naive 0.521)
     assert np.mean(ours) > 0.78
     assert np.mean(ours) > np.mean(naive) + 0.1

@@ -322,6 +322,14 @@ class RowLinesConfig(StageConfig):
         3.6e-5, ge=0, description="smoothing-spline penalty of the row spacing d(v), as "
         "offset_smoothing (0 = polynomial of spacing_degree), px² per unit curvature²"
     )
+    profile_index: Literal["exg_rgb", "exg_chromatic"] = Field(
+        "exg_rgb", description="vegetation index of the band profiles: 'exg_rgb' = 2G − R − B "
+        "of the RGB scaled to 0–1, which weighs each pixel by its brightness so that dark "
+        "shadow and soil pixels, whose chromatic coordinates are mostly noise, count little "
+        "(CRBD CRDA, first/second half: 0.853/0.834, against 0.853/0.812 with "
+        "'exg_chromatic'); 'exg_chromatic' = 2g − r − b on chromatic coordinates "
+        "(Woebbecke et al. 1995, the Otsu mask's index)"
+    )
     binarise_profile: bool = Field(
         False, description="correlate the Otsu vegetation mask instead of the graded excess "
         "green (CRBD first half CRDA with min_band_green_share 0: 0.838 with the mask, 0.853 "

@@ -6,10 +6,12 @@ detection by global energy minimization", Pattern Recognition 55, 2016), straigh
 curved, with the spacing d linear in v for flat ground seen through an ideal lens.
 :func:`detect_row_lines` follows that paper's scheme:
 
-1. vegetation: excess green (ExG), averaged over horizontal bands of ``band_px`` image
-   rows → one (W,) profile per band, mean removed (the ExG itself, not its Otsu mask: the
-   mask only decides which bands show both crop and soil; the graded signal keeps faint
-   and partly covered plants and weighs row cores above leaf edges);
+1. vegetation: excess green 2G − R − B of the RGB scaled to 0–1 (not of the chromatic
+   coordinates, whose division by R + G + B turns dark shadow and soil pixels into noise),
+   averaged over horizontal bands of ``band_px`` image rows → one (W,) profile per band,
+   mean removed (the ExG itself, not its Otsu mask: the mask only decides which bands show
+   both crop and soil; the graded signal keeps faint and partly covered plants and weighs
+   row cores above leaf edges);
 2. periodic energy: each band's profile is correlated with a comb of Gaussian bumps (σ a
    share of d) at ``c + k·d`` for every candidate spacing d (log-spaced) and phase c/d,
    written as a few Fourier harmonics, so one complex matrix product scores all
@@ -58,6 +60,8 @@ NAIVE_SMOOTH_PX = 9
 NAIVE_PEAK_RATIO = 0.3
 #: a tracked naive row moves to the nearest peak within this share of the row spacing
 NAIVE_TRACK_RATIO = 0.3
+#: full scale of a uint8 RGB channel: the 'exg_rgb' profile index scales RGB to 0–1
+RGB_FULL_SCALE = 255.0
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -103,6 +107,16 @@ def _band_profiles(veg: np.ndarray, band_px: int) -> tuple[np.ndarray, np.ndarra
     prof = veg[top:].reshape(n_bands, band_px, w).mean(axis=1, dtype=np.float64)
     v_band = top + np.arange(n_bands) * band_px + (band_px - 1) / 2.0
     return prof, v_band, top
+
+
+def _profile_index(rgb: np.ndarray, config: RowLinesConfig) -> np.ndarray:
+    """(H, W, 3) uint8 → (H, W) float32 vegetation index of the band profiles (see
+    ``RowLinesConfig.profile_index``): 2G − R − B on RGB/255 in [−2, 2], or on the
+    chromatic coordinates."""
+    if config.profile_index == "exg_chromatic":
+        return excess_green(rgb).astype(np.float32)
+    rgb01 = rgb.astype(np.float32) * np.float32(1.0 / RGB_FULL_SCALE)
+    return 2.0 * rgb01[..., 1] - rgb01[..., 0] - rgb01[..., 2]
 
 
 def _template_coefficients(config: RowLinesConfig) -> np.ndarray:
@@ -264,7 +278,7 @@ def detect_row_lines(rgb: np.ndarray, config: RowLinesConfig | None = None) -> R
     share_band, v_band, top = _band_profiles(veg.astype(np.float32), config.band_px)
     band_share = share_band.mean(axis=1)
     prof = (share_band if config.binarise_profile else
-            _band_profiles(excess_green(rgb).astype(np.float32), config.band_px)[0])
+            _band_profiles(_profile_index(rgb, config), config.band_px)[0])
     crop_and_soil = ((band_share >= config.min_profile_energy_ratio) &
                      (band_share <= 1.0 - config.min_profile_energy_ratio))
     if crop_and_soil.sum() < config.smoothing_degree + 2:
