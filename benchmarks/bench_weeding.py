@@ -41,6 +41,7 @@ import numpy as np
 
 from cropsight.camera.frame import Frame
 from cropsight.camera.intrinsics import Intrinsics
+from cropsight.eval.bench import weeding_detection_scores
 from cropsight.eval.metrics import iou
 from cropsight.units import depth_mm_u16_to_m
 from cropsight.vision import (
@@ -59,7 +60,6 @@ from cropsight.weeding import (
     default_classifier,
     draw_weeding_overlay,
     format_comparison,
-    label_plants,
     mexican_hat_responses,
     scene_colour_model,
     scene_training_set,
@@ -78,7 +78,7 @@ COLOUR_SCENES = 3
 def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
               default_model: bool = False, stem_from: str | None = None,
               split: bool | None = None, rows: bool = False,
-              spacing: float | None = None) -> None:
+              spacing: float | None = None, truncation: bool | None = None) -> None:
     from cropsight.synth.weeding import WeedingSceneConfig, render_weeding
 
     for crop in crops:
@@ -93,6 +93,9 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
             if split is not None:
                 base = base.replace(extraction=base.extraction.replace(
                     crown_regroup=split).model_dump())
+            if truncation is not None:
+                base = base.replace(extraction=base.extraction.replace(
+                    stem_view_truncation=truncation).model_dump())
             if rows:
                 base = base.replace(planting={"enabled": True})
             if spacing is not None:
@@ -137,44 +140,22 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
                         r = pipe.process(frame)
                         veg = r.vegetation
                         cell[m].append(veg is not None and iou(veg & ~weed, crop_mask) > 0.75)
-                        if m != "auto" or not r.plants:
+                        if m != "auto":
                             continue
-                        in_view = np.isfinite(tr.stem_pixels).all(axis=1)
-                        gt_px = tr.stem_pixels[in_view]
-                        crops = [p for p in r.plants if p.is_crop]
-                        is_true = label_plants(r.labels, tr.plant_instances, n_crop)
-                        # one-to-one: a crop detection is true when most of it lies on a crop
-                        # not yet matched; weeds and second pieces of a crop are false
-                        found: set[int] = set()
-                        for p in crops:
-                            m = _majority_crop(tr.plant_instances[r.labels == p.plant_id],
-                                               n_crop)
-                            if not is_true[p.plant_id - 1] or m in found:
-                                cfp += 1
-                            else:
-                                found.add(m)
-                        in_found = sum(bool(in_view[m]) for m in found)
-                        ctp += in_found
-                        cfn += int(in_view.sum()) - in_found
-                        if crops and len(gt_px):
-                            cam = frame.camera
-                            pred = np.array([[p.stem_u_px, p.stem_v_px] for p in crops])
-                            ground = _fit_for_errors(pipe, frame)
-                            if ground is not None:
-                                pg = stems_to_ground(pred, cam, ground)
-                                tg = stems_to_ground(gt_px, cam, ground)
-                                # per true plant: its nearest crop detection (003_ §4.3)
-                                d = np.linalg.norm(pg[:, None, :2] - tg[None, :, :2], axis=2)
-                                near = d.min(axis=0) < 0.1
-                                stem_err.extend((d.min(axis=0) * 1e3)[near])
-                                cell_err.extend((d.min(axis=0) * 1e3)[near])
-                                far += int(np.sum(~near))
-                                # the nearest detection touches the view's edge: cut by it
-                                edge = pipe._view_edge(r.labels.shape)
-                                cut_ids = set(np.unique(r.labels[edge]).tolist())
-                                cut = np.array([crops[i].plant_id in cut_ids
-                                                for i in d.argmin(axis=0)])
-                                stem_cut.extend(cut[near].tolist())
+                        # one-to-one by pixels; stems on the fitted plane (003_ §4.3)
+                        sc = weeding_detection_scores(r, tr.plant_instances, tr,
+                                                      frame.camera)
+                        ctp += sc.true_positives
+                        cfp += sc.false_positives
+                        cfn += sc.crops_in_view - sc.true_positives
+                        stem_err.extend(sc.stem_errors_mm)
+                        cell_err.extend(sc.stem_errors_mm)
+                        far += sc.far
+                        # the nearest detection touches the view's edge: cut by it
+                        edge = pipe._view_edge(r.labels.shape)
+                        cut_ids = set(np.unique(r.labels[edge]).tolist())
+                        stem_cut.extend(sc.detections[j] in cut_ids for j in sc.nearest
+                                        if j >= 0)
                 tp, fp, fn = tp + ctp, fp + cfp, fn + cfn
                 rec = ctp / max(ctp + cfn, 1)
                 fdr = cfp / max(ctp + cfp, 1)
@@ -198,14 +179,6 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
 
 def _majority_crop(instances: np.ndarray, n_crop: int) -> int:
     return int(np.argmax(np.bincount(instances, minlength=n_crop + 1)[1:n_crop + 1]))
-
-
-def _fit_for_errors(pipe, frame):
-    from cropsight.weeding import preprocess_depth, segment_vegetation
-
-    cloud = preprocess_depth(frame.depth, frame.camera, frame.color, pipe.config.preprocess)
-    seg = segment_vegetation(cloud, pipe.colour_model, pipe.config.segmentation)
-    return seg.ground if seg.ground is not None and seg.ground.ok else None
 
 
 # --- 1b. stem estimators -----------------------------------------------------------------
@@ -464,6 +437,9 @@ def main() -> None:
                     help="synthetic beds with --default-model: override extraction.stem_from")
     ap.add_argument("--crown-regroup", choices=("on", "off"), default=None,
                     help="synthetic beds with --default-model: override extraction.crown_regroup")
+    ap.add_argument("--stem-truncation", choices=("on", "off"), default=None,
+                    help="synthetic beds with --default-model: override "
+                    "extraction.stem_view_truncation (crowns cut by the view)")
     ap.add_argument("--rows", action="store_true",
                     help="synthetic beds with --default-model: planting-row prior on")
     ap.add_argument("--crop-spacing", type=float, default=None,
@@ -481,7 +457,8 @@ def main() -> None:
     if "synth" not in skip:
         synthetic(a.scenes_per_cell, a.train_scenes, a.crops.split(","), a.default_model,
                   a.stem_from, None if a.crown_regroup is None else a.crown_regroup == "on",
-                  a.rows, a.crop_spacing)
+                  a.rows, a.crop_spacing,
+                  None if a.stem_truncation is None else a.stem_truncation == "on")
 
 
 if __name__ == "__main__":

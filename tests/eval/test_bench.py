@@ -147,11 +147,7 @@ def test_weeding_segmentation_success_is_eq10_on_the_crop():
     assert weeding_segmentation_success(None, labels) == 0.0
 
 
-def test_weeding_bench_rows_and_crops_cut_by_the_view(monkeypatch, tmp_path):
-    from types import SimpleNamespace
-
-    from cropsight.eval.bench import _on_crop_out_of_view
-
+def test_weeding_bench_rows(monkeypatch, tmp_path):
     monkeypatch.setenv("CROPSIGHT_DATA", str(tmp_path))  # no CWFID here
     rows = {r.metric: r for r in run_bench(("weeding",), frames=1, settings=("hard",),
                                            scale=0.5)}
@@ -159,12 +155,30 @@ def test_weeding_bench_rows_and_crops_cut_by_the_view(monkeypatch, tmp_path):
             "segmentation success, colour (%)", "segmentation success, depth (%)",
             "crop recall (%)", "FDR (%)", "stem MAE (mm)"} <= set(rows)
     assert rows["crop recall (%)"].n >= 1 and 0 <= rows["FDR (%)"].ours <= 100
-    # a crop detection on crop 2 (stem out of view) is left out; on crop 1 or a weed it is not
-    labels = np.array([[1, 1, 2, 2, 3, 3]])
-    item = SimpleNamespace(instances=np.array([[1, 1, 2, 2, 3, 3]]),
-                           truth={"plant_heights_m": [0.1, 0.1],
-                                  "stem_pixels": [[0.5, 0.0], [None, None]]})
-    assert _on_crop_out_of_view({"plant_id": 2, "is_crop": True}, labels, item)
-    assert not _on_crop_out_of_view({"plant_id": 1, "is_crop": True}, labels, item)
-    assert not _on_crop_out_of_view({"plant_id": 3, "is_crop": True}, labels, item)  # weed
-    assert not _on_crop_out_of_view({"plant_id": 2, "is_crop": False}, labels, item)
+
+
+def test_weeding_detection_scores_match_by_pixels():
+    """Crop 1 found (stem 1 px = 10 mm off on a plane 1 m below a nadir camera, fx 100 px),
+    crop 2 found but its stem is out of view (neither true nor false), a weed called crop
+    and a second piece of crop 1 (both false), a crop called weed (ignored)."""
+    from types import SimpleNamespace
+
+    from cropsight.camera.intrinsics import Intrinsics
+    from cropsight.eval.bench import weeding_detection_scores
+
+    instances = np.array([[1, 1, 2, 2, 3, 3, 1, 1]])
+    labels = np.array([[1, 1, 2, 2, 3, 3, 4, 5]])
+    stems = {1: (51.0, 50.0), 2: (90.0, 90.0), 3: (10.0, 90.0), 4: (90.0, 10.0), 5: (50, 50)}
+    plants = [SimpleNamespace(plant_id=k, is_crop=k != 5, stem_u_px=u, stem_v_px=v)
+              for k, (u, v) in stems.items()]
+    result = SimpleNamespace(plants=plants, labels=labels, ground_normal_camera=(0, 0, -1.0),
+                             camera_height_m=1.0)
+    truth = {"plant_heights_m": [0.1, 0.1], "stem_pixels": [[50.0, 50.0], [None, None]]}
+    camera = Intrinsics(100.0, 100.0, 50.0, 50.0, 100, 100)
+    s = weeding_detection_scores(result, instances, truth, camera)
+    assert (s.crops_in_view, s.true_positives, s.false_positives, s.far) == (1, 1, 2, 0)
+    assert s.stem_errors_mm == pytest.approx((10.0,)) and s.detections == (1, 2, 3, 4)
+    assert s.nearest == (0,)
+    nothing = weeding_detection_scores(SimpleNamespace(plants=[], labels=None), instances,
+                                       truth, camera)
+    assert (nothing.crops_in_view, nothing.true_positives, nothing.far) == (1, 0, 1)

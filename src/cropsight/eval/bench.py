@@ -39,7 +39,8 @@ __all__ = ["BenchRow", "BenchSpec", "BENCHES", "BENCH_FIRST_SEED", "SETTINGS", "
            "bench_set", "bench_cache_dir", "run_bench", "markdown_table", "data_root",
            "scene_frame", "harvest_scene", "rows_scene", "weeding_scene", "greenhouse_scene",
            "cwfid_vegetation_iou", "peese_lettuce", "weeding_segmentation_success",
-           "WEEDING_COMPARED_MODES", "linear_fit_r2", "PEESE_INTRINSICS"]
+           "WEEDING_COMPARED_MODES", "WEEDING_STEM_REACH_M", "WeedingDetectionScore",
+           "weeding_detection_scores", "linear_fit_r2", "PEESE_INTRINSICS"]
 
 SETTINGS = ("default", "hard")
 #: first scene seed per application (see the module docstring)
@@ -324,15 +325,11 @@ def _crbd_crda(root: Path) -> list[tuple[str, float, int]]:
 def bench_weeding(items: list[Any], setting: str) -> list[BenchRow]:
     """003_: segmentation success (crop-pixel IoU > 0.75, Eq. 10) of the pipeline's own mode
     (auto) and of fusion, colour-only and depth-only (003_ Table 1 compares them),
-    extraction recall (every detected plant, before classification), crop recall (plants
-    classified crop by the shipped classifier of the scene's crop) and FDR pooled over the
-    set (as ``benchmarks/bench_weeding.py``), stem MAE (mm); CWFID vegetation IoU (real) in
-    the default setting when present.
-
-    A crop detection that lies on a true crop plant whose stem is out of view (a plant cut
-    by the image border) is neither a true nor a false discovery: its stem cannot be
-    scored, and it is no weed (``benchmarks/bench_weeding.py`` counts it the same way).
-    """
+    extraction recall (every detected plant, before classification, within the stem gate of
+    :func:`~cropsight.eval.scoring.weeding_errors`), then with the shipped classifier of the
+    scene's crop crop recall, FDR and stem MAE as ``benchmarks/bench_weeding.py`` defines
+    them (:func:`weeding_detection_scores`, pooled over the set); CWFID vegetation IoU
+    (real) in the default setting when present."""
     from cropsight.eval.scoring import weeding_errors
     from cropsight.weeding import WeedingConfig, WeedingPipeline
 
@@ -344,7 +341,7 @@ def bench_weeding(items: list[Any], setting: str) -> list[BenchRow]:
     first = BENCH_FIRST_SEED["weeding"] + SETTING_SEED_STEP * SETTINGS.index(setting)
     success: dict[str, list[float]] = {m: [] for m in ("auto", *modes)}
     extraction, stem = [], []
-    counts = np.zeros(3, np.int64)  # true crops in view, matched crop detections, detections
+    counts = np.zeros(3, np.int64)  # true crops in view, matched crops, false detections
     for i, item in enumerate(items):
         crop = weeding_scene(np.random.default_rng(first + i), setting, 1.0).crop
         if crop not in pipelines:
@@ -355,23 +352,20 @@ def bench_weeding(items: list[Any], setting: str) -> list[BenchRow]:
             success[m].append(weeding_segmentation_success(pipe.process(item.frame).vegetation,
                                                            item.labels))
         record = res.to_dict()
-        record["plants"] = [p for p in record.get("plants") or []
-                            if not _on_crop_out_of_view(p, res.labels, item)]
-        err = weeding_errors(record, item.truth, item.frame.camera.fx)
-        extraction.append(err["extraction_recall_ratio"])
-        stem.append(err["stem_error_mm"])
-        seen = err["crops_count"]
-        matched = round(err["crop_recall_ratio"] * seen) if seen else 0
-        counts += (seen, matched, err["detected_count"])
+        extraction.append(weeding_errors(record, item.truth, item.frame.camera.fx)[
+            "extraction_recall_ratio"])
+        score = weeding_detection_scores(res, item.instances, item.truth, item.frame.camera)
+        counts += (score.crops_in_view, score.true_positives, score.false_positives)
+        stem.extend(score.stem_errors_mm)
     x, nx = _nanmean(extraction)
     m, nm = _nanmean(stem)
-    seen, matched, detected = (int(v) for v in counts)
+    seen, matched, false = (int(v) for v in counts)
     out = [(f"segmentation success{'' if k == 'auto' else ', ' + k} (%)", 100 * _nanmean(v)[0],
             _nanmean(v)[1]) for k, v in success.items()]
     out += [("extraction recall (%)", 100 * x, nx),
             ("crop recall (%)", 100 * matched / seen if seen else math.nan, seen),
-            ("FDR (%)", 100 * (detected - matched) / detected if detected else math.nan,
-             detected), ("stem MAE (mm)", m, nm)]
+            ("FDR (%)", 100 * false / (matched + false) if matched + false else math.nan,
+             matched + false), ("stem MAE (mm)", m, nm)]
     root = data_root()
     if setting == "default" and root is not None and (root / "cwfid-train").is_dir():
         for method, (value, n) in cwfid_vegetation_iou(root / "cwfid-train").items():
@@ -381,6 +375,9 @@ def bench_weeding(items: list[Any], setting: str) -> list[BenchRow]:
 
 #: segmentation methods scored beside the pipeline's own (auto) in ``bench weeding``
 WEEDING_COMPARED_MODES = ("fusion", "colour", "depth")
+#: weeding stems: a true plant's nearest crop detection farther than this on the fitted
+#: ground plane is no localisation of it (left out of the stem MAE and counted), m
+WEEDING_STEM_REACH_M = 0.1
 
 
 def weeding_segmentation_success(vegetation: np.ndarray | None, labels: np.ndarray) -> float:
@@ -397,21 +394,93 @@ def weeding_segmentation_success(vegetation: np.ndarray | None, labels: np.ndarr
                  > SEGMENTATION_SUCCESS_IOU)
 
 
-def _on_crop_out_of_view(plant: dict[str, Any], labels: np.ndarray | None, item: Any) -> bool:
-    """True for a crop detection most of whose pixels belong to a true crop plant whose stem
-    is outside the image (``item.instances``: crops are 1..P, P = len(plant_heights_m))."""
-    if plant.get("is_crop") is not True or labels is None or item.instances is None:
-        return False
-    n_crop = len(item.truth["plant_heights_m"])
-    inst = item.instances[labels == plant["plant_id"]]
-    if not inst.size:
-        return False
-    votes = np.bincount(inst, minlength=n_crop + 1)
-    owner = int(np.argmax(votes))
-    if not 1 <= owner <= n_crop:
-        return False
-    stem = item.truth["stem_pixels"][owner - 1]
-    return stem[0] is None or not np.all(np.isfinite(np.asarray(stem, np.float64)))
+@dataclasses.dataclass(frozen=True)
+class WeedingDetectionScore:
+    """One frame's crop detections against the truth (:func:`weeding_detection_scores`).
+
+    ``crops_in_view`` true crops whose stem is in the image; ``true_positives`` those
+    found; ``false_positives`` crop detections on weeds or second pieces of a found crop;
+    ``stem_errors_mm`` per true crop in view whose nearest crop detection lies within
+    :data:`WEEDING_STEM_REACH_M`, that distance on the fitted ground plane (mm);
+    ``nearest`` (T,) for every true crop in view the index of its nearest crop detection
+    in ``detections`` (−1 when none); ``far`` the true crops in view without a detection
+    within reach; ``detections`` the plant ids of the crop detections."""
+
+    crops_in_view: int
+    true_positives: int
+    false_positives: int
+    stem_errors_mm: tuple[float, ...]
+    nearest: tuple[int, ...]
+    far: int
+    detections: tuple[int, ...]
+
+
+def weeding_detection_scores(result: Any, instances: np.ndarray, truth: dict[str, Any],
+                             camera: Any) -> WeedingDetectionScore:
+    """Crop detections of a :class:`~cropsight.weeding.WeedingResult` scored as 003_ §4.3 /
+    §3.6 count them (``benchmarks/bench_weeding.py`` uses this too).
+
+    ``result.labels`` (H, W) int32 are its plant ids (0 = none), ``instances`` (H, W)
+    the true plant instances (crops 1..P, P = len(truth["plant_heights_m"]), weeds above),
+    ``truth["stem_pixels"]`` (P, 2) (None/NaN = out of view), ``camera`` the Intrinsics.
+    Matching is one to one by pixels: a crop detection is true when most of its pixels lie
+    on crops and its majority crop is not yet found (else it is false: a weed, or a second
+    piece of a crop); a found crop whose stem is out of view is neither (its stem cannot
+    be scored and it is no weed). Stem errors: each true stem pixel and each crop
+    detection's stem pixel meet the result's fitted plane (``result.ground_normal_camera``,
+    ``result.camera_height_m``); distances between the points (mm). ``truth`` is a
+    SynthFrame's truth dict or a WeedingTruth (``.stem_pixels``, ``.plant_heights_m``).
+    """
+    from cropsight.weeding.classify import label_plants
+
+    get = truth.get if isinstance(truth, dict) else lambda k: getattr(truth, k)
+    n_crop = len(get("plant_heights_m"))
+    stems = np.array([[np.nan, np.nan] if s is None or s[0] is None else s
+                      for s in get("stem_pixels")], np.float64).reshape(-1, 2)[:n_crop]
+    in_view = np.all(np.isfinite(stems), axis=1)
+    crops = [p for p in result.plants if p.is_crop is True]
+    plant_labels = result.labels
+    none = WeedingDetectionScore(int(in_view.sum()), 0, 0, (), (-1,) * int(in_view.sum()),
+                                 int(in_view.sum()), ())
+    if not crops or plant_labels is None:
+        return none
+    is_true = label_plants(plant_labels, instances, n_crop)
+    found: set[int] = set()
+    false = 0
+    for p in crops:
+        inst = instances[plant_labels == p.plant_id]
+        owner = int(np.argmax(np.bincount(inst, minlength=n_crop + 1)[1:n_crop + 1]))
+        if not is_true[p.plant_id - 1] or owner in found:
+            false += 1
+        else:
+            found.add(owner)
+    tp = sum(bool(in_view[j]) for j in found)
+    normal, height = result.ground_normal_camera, float(result.camera_height_m)
+    if normal is None or not math.isfinite(height) or not in_view.any():
+        return dataclasses.replace(none, true_positives=tp, false_positives=false,
+                                   detections=tuple(p.plant_id for p in crops))
+    pred = np.array([[p.stem_u_px, p.stem_v_px] for p in crops], np.float64)
+    on_plane = [_pixels_on_plane(uv, camera, np.asarray(normal, np.float64), float(height))
+                for uv in (pred, stems[in_view])]
+    d = np.linalg.norm(on_plane[0][:, None, :] - on_plane[1][None, :, :], axis=2)
+    d = np.where(np.isfinite(d), d, np.inf)
+    best, nearest = d.min(axis=0), d.argmin(axis=0)
+    near = best < WEEDING_STEM_REACH_M
+    return WeedingDetectionScore(
+        int(in_view.sum()), tp, false, tuple(float(v) for v in 1000 * best[near]),
+        tuple(int(j) if ok else -1 for j, ok in zip(nearest, near, strict=True)),
+        int(np.sum(~near)), tuple(p.plant_id for p in crops))
+
+
+def _pixels_on_plane(uv: np.ndarray, camera: Any, normal: np.ndarray, height_m: float
+                     ) -> np.ndarray:
+    """(K, 2) pixels → (K, 3) camera-frame points where their rays meet the plane
+    n · p = −height (``normal`` toward the camera, ``height_m`` the camera's distance)."""
+    rays = np.stack([(uv[:, 0] - camera.cx) / camera.fx, (uv[:, 1] - camera.cy) / camera.fy,
+                     np.ones(len(uv))], axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = -height_m / (rays @ normal)
+    return rays * z[:, None]
 
 
 def cwfid_vegetation_iou(root: Path, folds: int = 5) -> dict[str, tuple[float, int]]:
