@@ -16,6 +16,8 @@ from cropsight.weeding.stems import (
     irls_centre,
     segment_weights,
     stems_to_ground,
+    truncated_crown_stems,
+    view_distance,
 )
 
 
@@ -160,3 +162,60 @@ def test_canopy_top_stems_degenerate_and_bad():
         canopy_top_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA, 0.0)
     with pytest.raises(InputError, match="same"):
         canopy_top_stems(labels[:10], cloud.xyz, cloud.valid, 1, ground, CAMERA, 0.3)
+
+
+def _cut_crown(crown_v_px: float, crown_radius_m=0.05, crown_height_m=0.15,
+               camera_height_m=0.95):
+    """Nadir camera over level soil; a flat round crown (radius, height above the soil)
+    seen centred on image column cx, row ``crown_v_px``: depth, labels (1 = crown) and the
+    image row of its stem on the soil (nearer the centre: parallax)."""
+    rays = CAMERA.ray_grid()
+    z = camera_height_m - crown_height_m
+    stem_y = (crown_v_px - CAMERA.cy) / CAMERA.fy * z
+    crown = np.hypot(rays[..., 0] * z, rays[..., 1] * z - stem_y) < crown_radius_m
+    depth = np.where(crown, z, camera_height_m).astype(np.float32)
+    return depth, crown.astype(np.int32), CAMERA.cy + stem_y / camera_height_m * CAMERA.fy
+
+
+def test_truncated_crown_stems_undo_the_cut_of_the_view():
+    view = np.ones(CAMERA.shape, bool)
+    dist, out = view_distance(view)
+    for crown_v, plain_min_mm, fit_max_mm in ((CAMERA.height - 6.0, 10.0, 3.0),
+                                              (CAMERA.cy, -1.0, 1e-6)):
+        depth, labels, stem_v = _cut_crown(crown_v)
+        cloud = Cloud.from_depth(depth, CAMERA)
+        ground = fit_ground(cloud)
+        assert ground.ok
+        true_g = stems_to_ground(np.array([[CAMERA.cx, stem_v]]), CAMERA, ground)[0, :2]
+        plain, _ = canopy_top_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA, 1.0)
+        fit, fit_px = truncated_crown_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA,
+                                            1.0, dist, out)
+        plain_mm = 1e3 * np.linalg.norm(plain[0, :2] - true_g)
+        fit_mm = 1e3 * np.linalg.norm(fit[0, :2] - true_g)
+        # the crown's outer half lies beyond the image border at its height: the centroid of
+        # what is seen is pulled inward; the truncated fit puts the stem back near its place
+        assert plain_mm > plain_min_mm and fit_mm < fit_max_mm
+        np.testing.assert_allclose(stems_to_ground(fit_px, CAMERA, ground)[0, :2],
+                                   fit[0, :2], atol=1e-6)
+        if plain_min_mm < 0:  # whole crown in view: the fit is the plain centroid
+            np.testing.assert_allclose(fit, plain, atol=1e-9)
+
+
+def test_view_distance_and_truncated_fit_degenerate_and_bad():
+    view = np.ones((9, 12), bool)
+    dist, out = view_distance(view)
+    assert dist[4, 0] == 0 and dist[4, 3] == 3  # the image border is the edge
+    np.testing.assert_allclose(out[4, 2], [-1.0, 0.0], atol=1e-6)  # toward the left border
+    assert (view_distance(np.zeros((5, 5), bool))[0] == 0).all()
+    with pytest.raises(InputError, match="bool"):
+        view_distance(np.ones((5, 5), np.uint8))
+    depth, labels, _ = _cut_crown(CAMERA.cy)
+    cloud = Cloud.from_depth(depth, CAMERA)
+    ground = fit_ground(cloud)
+    d, o = view_distance(np.ones(CAMERA.shape, bool))
+    g, uv = truncated_crown_stems(labels, cloud.xyz, np.zeros_like(cloud.valid), 2, ground,
+                                  CAMERA, 0.3, d, o)
+    assert np.isnan(g).all() and np.isnan(uv).all()  # no valid point (and an empty plant 2)
+    with pytest.raises(InputError, match="grid"):
+        truncated_crown_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA, 0.3,
+                              d[:10], o)

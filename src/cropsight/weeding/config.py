@@ -206,6 +206,20 @@ class ExtractionConfig(StageConfig):
         "border or the usable-area circle is cut by the view and keeps its image-centroid "
         "stem, px",
     )
+    stem_view_truncation: bool = Field(
+        True,
+        description="canopy_top stems of crowns that the view cuts: maximum-likelihood centre "
+        "of an isotropic normal crown truncated at each point's distance to the edge of the "
+        "view at its depth (stems.truncated_crown_stems), for every plant, instead of the "
+        "image centroid for the plants that touch the view's edge (20 synthetic beds per "
+        "crop, shipped classifier, crops cut by the view: broccoli 37.7 -> 21.8 mm, lettuce "
+        "24.5 -> 11.6 mm; benchmarks/bench_weeding.py --stem-truncation)",
+    )
+    stem_truncation_reach_sigmas: float = Field(
+        3.0, gt=0,
+        description="truncated crown fit: only crowns with points closer to the view's edge "
+        "than this × their spread are fitted (farther, the fit equals the centroid), ratio",
+    )
     crop_spacing_m: float | None = Field(
         0.2, gt=0,
         description="pieces the classifier calls crop whose stems lie closer than this on "

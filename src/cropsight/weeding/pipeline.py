@@ -26,6 +26,8 @@ from cropsight.weeding.stems import (
     footprint_stems,
     ground_to_tool,
     stems_to_ground,
+    truncated_crown_stems,
+    view_distance,
 )
 
 __all__ = ["WeedingPipeline", "process_weeding", "merge_crop_pieces"]
@@ -72,6 +74,17 @@ class WeedingPipeline:
             r = 2 * self.config.extraction.view_edge_px + 1
             core = cv2.erode(inside.astype(np.uint8), np.ones((r, r), np.uint8)).astype(bool)
             cache[shape] = inside & ~core
+        return cache[shape]
+
+    def _view_distance(self, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        """(H, W) distance to the edge of the view (image border and, when used, the
+        usable-area circle), px, and (H, W, 2) outward direction; cached per shape."""
+        cache = self.__dict__.setdefault("_distance_cache", {})
+        if shape not in cache:
+            pre = self.config.preprocess
+            inside = usable_area_mask(shape, pre.usable_area) if pre.use_usable_area else (
+                np.ones(shape, bool))
+            cache[shape] = view_distance(inside)
         return cache[shape]
 
     def _fail(self, t_s: float, reason: str, t0: float, **kw) -> WeedingResult:
@@ -201,13 +214,22 @@ class WeedingPipeline:
         if cfg.extraction.stem_from in ("footprint", "canopy_top"):
             if cfg.extraction.stem_from == "footprint":
                 foot_g, foot_px = footprint_stems(lab, cloud.xyz, cloud.valid, k, ground, camera)
+            elif cfg.extraction.stem_view_truncation:
+                dist, out = self._view_distance(lab.shape)
+                foot_g, foot_px = truncated_crown_stems(
+                    lab, cloud.xyz, cloud.valid, k, ground, camera,
+                    cfg.extraction.stem_top_share, dist, out,
+                    cfg.extraction.stem_truncation_reach_sigmas)
             else:
                 foot_g, foot_px = canopy_top_stems(lab, cloud.xyz, cloud.valid, k, ground,
                                                    camera, cfg.extraction.stem_top_share)
             # a plant cut by the edge of the view has a footprint centroid pulled inward;
-            # its image centroid (whose parallax points outward) is the better estimate
+            # its image centroid (whose parallax points outward) is the better estimate,
+            # unless the crown fit took the cut into account
             cut = np.zeros(k + 1, bool)
-            cut[np.unique(lab[self._view_edge(lab.shape)])] = True
+            if not (cfg.extraction.stem_from == "canopy_top"
+                    and cfg.extraction.stem_view_truncation):
+                cut[np.unique(lab[self._view_edge(lab.shape)])] = True
             use = ~refined & ~cut[1:] & np.isfinite(foot_px).all(axis=1)
             stems_px = np.where(use[:, None], foot_px, stems_px)
             p_ground = np.where(use[:, None], foot_g, p_ground)

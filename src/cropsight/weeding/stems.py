@@ -9,8 +9,11 @@ k·std from the current centre switched off (and back on) until the centre conve
 from __future__ import annotations
 
 import dataclasses
+import math
 
+import cv2
 import numpy as np
+from scipy.special import log_ndtr
 
 from cropsight.camera.intrinsics import Intrinsics
 from cropsight.cloud import GroundFit
@@ -20,6 +23,8 @@ from cropsight.weeding.config import StemRefineConfig, ToolConfig
 __all__ = [
     "footprint_stems",
     "canopy_top_stems",
+    "view_distance",
+    "truncated_crown_stems",
     "stems_to_ground",
     "ground_to_tool",
     "segment_weights",
@@ -92,17 +97,27 @@ def canopy_top_stems(
     ``top_share = 1`` the two are the same. Returns (K, 3) ground-frame m (z = 0) and (K, 2)
     pixels (u, v); NaN for a plant without a valid point.
     """
+    T, ids, g, w, _, _ = _top_points(labels, xyz_camera, valid, count, ground, top_share,
+                                     "canopy_top_stems")
+    stems_g = _weighted_centres(ids, g, w, count)
+    return stems_g, _ground_to_pixels(stems_g, T, camera)
+
+
+def _top_points(labels, xyz_camera, valid, count, ground, top_share, caller):
+    """The highest ``top_share`` of each plant's valid points: T_ground_camera (4, 4) and,
+    per point, plant id, ground-frame xyz (m), weight (pixel ground area ∝ z²), row, col."""
     if not 0 < top_share <= 1:
         raise InputError(f"top_share must be in (0, 1], got {top_share}")
     if not ground.ok or ground.T_ground_camera is None:
-        raise InputError("canopy_top_stems needs a successful ground fit")
+        raise InputError(f"{caller} needs a successful ground fit")
     if labels.shape != valid.shape or xyz_camera.shape != labels.shape + (3,):
         raise InputError(f"labels {labels.shape}, valid {valid.shape} and xyz "
                          f"{xyz_camera.shape} must describe the same (H, W) grid")
     T = np.asarray(ground.T_ground_camera, np.float64)
     sel = valid & (labels > 0) & (labels <= count)
-    ids = labels[sel]
-    p = xyz_camera[sel].astype(np.float64)
+    rr, cc = np.nonzero(sel)
+    ids = labels[rr, cc]
+    p = xyz_camera[rr, cc].astype(np.float64)
     g = p @ T[:3, :3].T + T[:3, 3]
     # rank of each point's height within its plant (ascending), then keep the top share
     order = np.lexsort((g[:, 2], ids))
@@ -111,13 +126,132 @@ def canopy_top_stems(
     rank = np.empty(ids.size, np.int64)
     rank[order] = np.arange(ids.size) - start[ids[order]]
     keep = rank >= np.floor((1.0 - top_share) * n[ids])
-    ids, g, w = ids[keep], g[keep], (p[keep, 2] * p[keep, 2])
+    return T, ids[keep], g[keep], p[keep, 2] * p[keep, 2], rr[keep], cc[keep]
+
+
+def _weighted_centres(ids: np.ndarray, g: np.ndarray, w: np.ndarray, count: int) -> np.ndarray:
+    """(K, 3) weighted ground (x, y, 0) centroid of plants 1..K (NaN without a point)."""
     total = np.bincount(ids, w, minlength=count + 1)[1:count + 1]
     with np.errstate(invalid="ignore", divide="ignore"):
         x = np.bincount(ids, w * g[:, 0], minlength=count + 1)[1:count + 1] / total
         y = np.bincount(ids, w * g[:, 1], minlength=count + 1)[1:count + 1] / total
     stems_g = np.stack([x, y, np.zeros(count)], axis=1)
     stems_g[~(total > 0)] = np.nan
+    return stems_g
+
+
+def view_distance(view: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance of each pixel to the edge of the view and the outward direction there.
+
+    Args:
+        view: (H, W) bool, where the sensor measures (inside the image border and, when
+            used, the usable-area circle).
+
+    Returns (H, W) float32 distance to the nearest pixel outside ``view`` (px; the image
+    border counts as outside) and (H, W, 2) float32 unit (u, v) direction toward that edge
+    (minus the distance gradient; zero where it vanishes).
+    """
+    if view.ndim != 2 or view.dtype != bool:
+        raise InputError(f"view must be an (H, W) bool mask, got {view.dtype} {view.shape}")
+    inside = view.copy()
+    inside[0, :] = inside[-1, :] = inside[:, 0] = inside[:, -1] = False
+    dist = cv2.distanceTransform(inside.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    gu = cv2.Sobel(dist, cv2.CV_32F, 1, 0, ksize=3)
+    gv = cv2.Sobel(dist, cv2.CV_32F, 0, 1, ksize=3)
+    norm = np.hypot(gu, gv)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where(norm[..., None] > 0, -np.stack([gu, gv], axis=-1) / norm[..., None], 0)
+    return dist, out.astype(np.float32)
+
+
+def truncated_crown_stems(
+    labels: np.ndarray, xyz_camera: np.ndarray, valid: np.ndarray, count: int,
+    ground: GroundFit, camera: Intrinsics, top_share: float,
+    view_dist_px: np.ndarray, view_out: np.ndarray, reach_sigmas: float = 3.0,
+    iterations: int = 24,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Crown stems (:func:`canopy_top_stems`) that account for the view cutting the crown.
+
+    Args:
+        labels, xyz_camera, valid, count, ground, camera, top_share: as for
+            :func:`canopy_top_stems`; view_dist_px, view_out: (H, W) distance to the view's
+            edge (px) and (H, W, 2) outward unit direction from :func:`view_distance`;
+        reach_sigmas: plants whose crown comes closer to the edge than this × its spread
+            get the truncated fit (the others keep the plain centroid, which it equals
+            there); iterations: bisection steps of the fit (each halves the interval).
+
+    A crown near the edge of the view is only seen on its inner side: a point at height z
+    is in view only up to the edge of the view at z, which for a tall plant near the image
+    border passes a few centimetres beyond the stem (parallax: the edge at height z lies
+    z/H nearer the optical axis than on the soil), so the centroid of the visible crown is
+    pulled inward. Each crown is modelled as an isotropic normal spread about the stem:
+    its σ is measured along the edge (fully seen), and the stem's position across the edge
+    is the maximum-likelihood mean of a normal truncated, for each point, at that point's
+    own distance to the edge at its depth (dist_px · z / fx). The log-likelihood is
+    concave in the mean (a sum of exponential-family terms), so bisection on its
+    derivative finds it; all cut crowns are fitted at once. Returns (K, 3) ground-frame m
+    (z = 0) and (K, 2) pixels (u, v); NaN for a plant without a valid point.
+    """
+    if view_dist_px.shape != labels.shape or view_out.shape != labels.shape + (2,):
+        raise InputError(f"view distance {view_dist_px.shape} and direction {view_out.shape} "
+                         f"must describe the labels' (H, W) = {labels.shape} grid")
+    T, ids, g, w, rr, cc = _top_points(labels, xyz_camera, valid, count, ground, top_share,
+                                       "truncated_crown_stems")
+    stems_g = _weighted_centres(ids, g, w, count)
+    if ids.size == 0:
+        return stems_g, _ground_to_pixels(stems_g, T, camera)
+    m = count + 1
+    z = xyz_camera[rr, cc, 2].astype(np.float64)
+    centre = np.vstack([np.zeros((1, 3)), stems_g])  # row = plant id
+    d = g[:, :2] - centre[ids, :2]
+    total = np.bincount(ids, w, m)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        spread = np.sqrt(np.bincount(ids, w * np.einsum("ij,ij->i", d, d), m) / total / 2)
+    margin = view_dist_px[rr, cc] * z / camera.fx  # to the view's edge at depth z, m
+    near = margin < reach_sigmas * spread[ids]
+    fit = np.bincount(ids[near], minlength=m) > 0
+    fit &= spread > 0
+    pick = fit[ids]
+    if not pick.any():
+        return stems_g, _ground_to_pixels(stems_g, T, camera)
+    ids, d, w, margin, z, near = ids[pick], d[pick], w[pick], margin[pick], z[pick], near[pick]
+    rr, cc = rr[pick], cc[pick]
+    # outward direction across the edge on the ground: the mean image direction at the
+    # plant's near points, stepped at their mean depth and turned by the camera rotation
+    wn = np.where(near, w, 0.0)
+    wsum = np.bincount(ids, wn, m)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ou = np.bincount(ids, wn * view_out[rr, cc, 0], m) / wsum
+        ov = np.bincount(ids, wn * view_out[rr, cc, 1], m) / wsum
+        zc = np.bincount(ids, wn * z, m) / wsum
+    step = np.stack([ou / camera.fx * zc, ov / camera.fy * zc, np.zeros(m)], axis=1)
+    normal = step @ T[:2, :3].T
+    length = np.hypot(normal[:, 0], normal[:, 1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        normal = normal / length[:, None]
+    n_pt = normal[ids]
+    xn = d[:, 0] * n_pt[:, 0] + d[:, 1] * n_pt[:, 1]  # centred: weighted mean 0
+    xt = d[:, 1] * n_pt[:, 0] - d[:, 0] * n_pt[:, 1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sigma = np.sqrt(np.bincount(ids, w * xt * xt, m) / total)
+    ok = fit & (length > 0) & (sigma > 0)
+    sig = np.where(ok, sigma, 1.0)[ids]
+    b = xn + margin  # each point's truncation across the edge
+    lo = np.full(m, np.inf)
+    hi = np.full(m, -np.inf)
+    np.minimum.at(lo, ids, xn)
+    np.maximum.at(hi, ids, b)
+    lo, hi = np.where(ok, lo - sigma, 0.0), np.where(ok, hi + sigma, 0.0)
+    half_log_2pi = 0.5 * math.log(2 * math.pi)
+    for _ in range(iterations):  # the score decreases with the mean: bisection per plant
+        mu = 0.5 * (lo + hi)
+        beta = (b - mu[ids]) / sig
+        mills = np.exp(-0.5 * beta * beta - half_log_2pi - log_ndtr(beta))
+        up = np.bincount(ids, w * ((xn - mu[ids]) / sig + mills), m) > 0
+        lo, hi = np.where(up, mu, lo), np.where(up, hi, mu)
+    shift = np.where(ok, 0.5 * (lo + hi), 0.0)[1:]
+    moved = ok[1:]
+    stems_g[moved, :2] += shift[moved, None] * normal[1:][moved, :2]
     return stems_g, _ground_to_pixels(stems_g, T, camera)
 
 
