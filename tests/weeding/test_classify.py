@@ -158,12 +158,21 @@ def test_two_layer_classifier_round_trip(tmp_path):
             [s[0] for s in sets], [s[1] for s in sets], [np.ones_like(s[2]) for s in sets])
 
 
-def test_fast_boosting_after_an_early_stop():
-    """Perfectly separable data: AdaBoost stops after one tree (fewer trees than weights)."""
+def test_fast_boosting_after_an_early_stop(caplog):
+    """Perfectly separable data: AdaBoost stops after one tree (fewer trees than weights),
+    says so, and P(crop) takes two values; the Platt-scaled SVM's P(crop) is graded."""
+    import logging
+
     X = np.array([[0.0], [0.1], [0.2], [1.0], [1.1], [1.2]] * 5)
     y = X[:, 0] > 0.5
-    clf = CropClassifier(ClassifierConfig(boosting_rounds=20)).fit(X, y)
+    with caplog.at_level(logging.WARNING, logger="cropsight.weeding"):
+        clf = CropClassifier(ClassifierConfig(boosting_rounds=20)).fit(X, y)
+    assert "stopped after 1 of 20 rounds" in caplog.text and "at most 2 values" in caplog.text
     boost = clf.model[-1]
     assert len(boost.estimators_) < len(boost.estimator_weights_)
     np.testing.assert_allclose(clf.predict_proba(X), clf.model.predict_proba(X)[:, 1],
                                atol=1e-12)
+    assert len(np.unique(clf.predict_proba(X))) == 2
+    svm = CropClassifier(ClassifierConfig(model="svm", cv_folds=3)).fit(X, y)
+    p = svm.predict_proba(X[:6])
+    assert len(np.unique(np.round(p, 6))) == 6 and np.all((p > 0.5) == y[:6])

@@ -35,6 +35,13 @@ def test_shipped_classifier_records_versions_and_loads_without_retraining(crop, 
     assert clf.n_features == len(PLANT_FEATURES) and not clf.with_leaves
     p = clf.predict_proba(np.zeros((3, len(PLANT_FEATURES))))
     assert p.shape == (3,) and np.all((p >= 0) & (p <= 1))
+    # a graded P(crop) (AdaBoost on the separable synthetic set stopped after one tree: 2
+    # values): ten plants drawn round the training set's mean, by its spread, get ten values
+    scaler = clf.model[0]
+    rows = scaler.mean_ + scaler.scale_ * np.random.default_rng(0).normal(
+        size=(10, len(PLANT_FEATURES)))
+    assert clf.config.model == dm.DEFAULT_MODEL
+    assert len(np.unique(np.round(clf.predict_proba(rows), 6))) == 10
 
 
 def _tiny_classifier(*_a, **_k) -> CropClassifier:

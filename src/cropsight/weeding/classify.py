@@ -12,6 +12,7 @@ CV errors with the false-positive and false-negative rates, like those tables.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import pickle
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -31,6 +32,8 @@ __all__ = [
     "CropClassifier",
     "label_plants",
 ]
+
+log = logging.getLogger("cropsight.weeding")
 
 CLASSIFIER_NAMES = ("lr", "knn", "mlp", "lda", "qda", "svm", "rf", "adaboost")
 #: hidden layers of the MLP (003_'s ANN: (5, 2)) and QDA covariance regularisation
@@ -198,6 +201,14 @@ class CropClassifier:
         self.model = make_classifier(self.config.model, self.config).fit(X, y)
         self._fast = None
         self.versions, self.trained_on, self.n_features = _versions(), trained_on, X.shape[1]
+        rounds = len(getattr(self.model[-1], "estimators_", ())) if (
+            self.config.model == "adaboost") else 0
+        if 0 < rounds < self.config.boosting_rounds:
+            log.warning(
+                "AdaBoost stopped after %d of %d rounds: a tree separates the %d training "
+                "plants without error, so P(crop) takes at most %d values; for a graded P(crop) "
+                "train svm, lr or rf (ClassifierConfig.model) or add harder examples",
+                rounds, self.config.boosting_rounds, len(y), 2 ** rounds)
         return self
 
     def fit_two_layer(self, feature_sets, plant_labels, leaf_labels,

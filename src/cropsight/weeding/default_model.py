@@ -3,8 +3,9 @@
 ``cropsight/data/weeding-<crop>-default.pkl`` (+ ``.json`` with the library versions) are
 made by :func:`train_default_classifier` from :data:`DEFAULT_TRAIN_SCENES` synthetic beds
 per crop (seeds :data:`DEFAULT_TRAIN_SEED` + i, 003_'s five growth bins, cloudy and sunny;
-canopy features only, the pipeline's default ``extract_leaves=False``). They are **trained
-on synthetic images**: for a real field train your own with ``cropsight train weeding``.
+canopy features only, the pipeline's default ``extract_leaves=False``), with the
+:data:`DEFAULT_MODEL` classifier. They are **trained on synthetic images**: for a real
+field train your own with ``cropsight train weeding``.
 
 :func:`default_classifier` loads the shipped file when its recorded versions match the
 running libraries, else the retrained copy cached in ``user_cache_dir()/weeding``, else it
@@ -29,6 +30,7 @@ __all__ = [
     "DEFAULT_CROPS",
     "DEFAULT_TRAIN_SCENES",
     "DEFAULT_TRAIN_SEED",
+    "DEFAULT_MODEL",
     "train_default_classifier",
     "save_classifier",
     "shipped_classifier_path",
@@ -43,6 +45,13 @@ DEFAULT_CROPS = ("lettuce", "broccoli")
 #: tests or benchmarks: those use 0-10 000, 50 000+, 60 000+, 70 000+)
 DEFAULT_TRAIN_SCENES = 20
 DEFAULT_TRAIN_SEED = 920_000
+#: classifier of the shipped models: the RBF SVM with Platt-scaled P(crop) (003_ Tables 4-5:
+#: with AdaBoost the lowest CV errors). The synthetic training beds are separable: one
+#: depth-4 tree has no training error, so AdaBoost (ClassifierConfig's default) stops after
+#: it and P(crop) takes two values (0.12 / 0.88); the SVM's sigmoid is fitted on
+#: cross-validated scores. 10-fold CV on the shipped sets: log-loss 0.005 / 0.004 (lettuce
+#: / broccoli) against AdaBoost's 0.134 / 0.127, errors 0.09 / 0.13 % against 0.38 / 0 %.
+DEFAULT_MODEL = "svm"
 
 
 def _check_crop(crop: str) -> str:
@@ -56,12 +65,13 @@ def _name(crop: str) -> str:
 
 
 def train_default_classifier(crop: str = "lettuce", scenes: int = DEFAULT_TRAIN_SCENES,
-                             first_seed: int = DEFAULT_TRAIN_SEED) -> CropClassifier:
-    """Render ``scenes`` synthetic beds of ``crop`` and fit the default (AdaBoost) model on
-    their canopy features."""
+                             first_seed: int = DEFAULT_TRAIN_SEED,
+                             model: str = DEFAULT_MODEL) -> CropClassifier:
+    """Render ``scenes`` synthetic beds of ``crop`` and fit ``model`` (default
+    :data:`DEFAULT_MODEL`) on their canopy features."""
     _check_crop(crop)
     X, y, _ = scene_training_set(scenes, crop, first_seed, WeedingConfig())
-    return CropClassifier(ClassifierConfig()).fit(
+    return CropClassifier(ClassifierConfig(model=model)).fit(
         X, y, with_leaves=False,
         trained_on=f"cropsight synthetic {crop} beds, seeds {first_seed}..{first_seed + scenes - 1}"
                    f", canopy features ({len(y)} plants, {int(y.sum())} crops)")
