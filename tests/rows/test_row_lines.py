@@ -8,7 +8,13 @@ import pytest
 from cropsight.errors import InputError
 from cropsight.eval.metrics import CrbdGroundTruth, crbd_gt_rows, crda_crbd, read_crbd_gt
 from cropsight.rows import RowLinesConfig, detect_row_lines, naive_row_lines
-from cropsight.rows.row_lines import _parabola_offset, _profile_index
+from cropsight.rows.row_lines import (
+    _best_path,
+    _moves,
+    _parabola_offset,
+    _profile_index,
+    _step_limits,
+)
 
 H, W = 120, 160
 
@@ -96,6 +102,42 @@ def test_profile_index_values():
     assert rgb_index.dtype == np.float32 and rgb_index.shape == (1, 3)
 
 
+def test_step_limits_in_pixels_per_image_row():
+    """A band of 4 rows at 0.75 px/row sideways is 3 px: 12 of 32 phase bins at d = 8 px,
+    the 2-bin floor at d ≥ 48 px; a spacing change of 0.8 px/row at d = 8 px is
+    log(1 + 3.2/8) in log spacing, at d = 80 px less than the 1-bin floor."""
+    config = RowLinesConfig()
+    d = 8.0 * 1.1 ** np.arange(25)  # log step log(1.1); d[24] = 78.8 px
+    d_limit, phi_limit = _step_limits(d, config)
+    np.testing.assert_allclose(phi_limit[[0, 24]], [12.0, 2.0])
+    np.testing.assert_allclose(d_limit[0], np.log(1.4) / np.log(1.1))
+    assert d_limit[24] == 1.0
+    fixed = RowLinesConfig(max_row_shift_px=0.0, max_spacing_change_px=0.0)
+    np.testing.assert_allclose(_step_limits(d, fixed)[1], 2.0)
+    np.testing.assert_allclose(_step_limits(d, fixed)[0], 1.0)  # 4 × 0.017 < log(1.1)
+
+
+def test_best_path_follows_fast_phase_moves_at_small_spacing():
+    """A ridge of score 1 that moves 5 phase bins per band at the smallest spacing: the
+    pixel limits (5 bins ≤ 12 allowed at d = 8 px) follow it exactly; the fixed 2-bin
+    limit cannot."""
+    d = np.geomspace(8.0, 64.0, 4)
+    n_b, n_phi = 6, 32
+    score = np.zeros((n_b, d.size, n_phi), np.float32)
+    truth_phi = (5 * np.arange(n_b)) % n_phi
+    score[np.arange(n_b), 0, truth_phi] = 1.0
+    for config, follows in ((RowLinesConfig(), True),
+                            (RowLinesConfig(max_row_shift_px=0.0), False)):
+        path = _best_path(score, _moves(tuple(d.tolist()), config))
+        assert np.array_equal(path == truth_phi, np.full(n_b, True)) is follows
+    # the pixel limits change nothing where the fixed ones already allow the move
+    slow = np.zeros_like(score)
+    slow[np.arange(n_b), 2, np.arange(n_b) % n_phi] = 1.0
+    for config in (RowLinesConfig(), RowLinesConfig(max_row_shift_px=0.0)):
+        path = _best_path(slow, _moves(tuple(d.tolist()), config))
+        np.testing.assert_array_equal(path, 2 * n_phi + np.arange(n_b))
+
+
 def test_parabola_offset_exact_vertex():
     """Scores on a parabola with its vertex at x0 (steps from the centre) give x0; a centre
     that is not a maximum gives 0."""
@@ -161,6 +203,6 @@ def test_crbd_crda(dataset):
         rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
         ours.append(crda_crbd(detect_row_lines(rgb).u_px, gt))
         naive.append(crda_crbd(naive_row_lines(rgb).u_px, gt))
-    # measured on these 36 images: ours 0.826, naive 0.518 (all 141: ours 0.844, naive 0.521)
+    # measured on these 36 images: ours 0.830, naive 0.518 (all 141: ours 0.849, naive 0.521)
     assert np.mean(ours) > 0.78
     assert np.mean(ours) > np.mean(naive) + 0.1

@@ -297,7 +297,19 @@ class RowLinesConfig(StageConfig):
     )
     n_spacings: int = Field(48, ge=8, description="log-spaced spacing candidates, count")
     max_log_step: float = Field(
-        0.017, gt=0, description="largest change of log spacing from one image row to the next"
+        0.017, gt=0, description="change of log spacing from one image row to the next that "
+        "the DP always allows (more where max_spacing_change_px needs it)"
+    )
+    max_spacing_change_px: float = Field(
+        0.8, ge=0, description="largest change of the row spacing from one image row to the "
+        "next (flat ground: d = α(v − v_horizon), so a fixed α in px per row; CRBD ground "
+        "truth: 99th percentile 0.81), px per image row"
+    )
+    max_row_shift_px: float = Field(
+        0.75, ge=0, description="largest sideways move of the row pattern (phase times "
+        "spacing) from one image row to the next (CRBD ground truth: 99th percentile "
+        "0.71); near the horizon, where d is small, this is several phase bins per band, "
+        "px per image row"
     )
     smoothing_degree: int = Field(
         3, ge=1, le=5,
@@ -352,7 +364,8 @@ class RowLinesConfig(StageConfig):
         32, ge=8, description="candidate row phases c/d per spacing (c resolution d/bins), count"
     )
     max_phase_step_bins: int = Field(
-        2, ge=1, description="largest change of the phase from one band to the next, bins"
+        2, ge=1, description="change of the phase from one band to the next that the DP "
+        "always allows (more where max_row_shift_px needs it), bins"
     )
     transition_penalty: float = Field(
         0.02, ge=0, description="DP cost per squared bin of spacing or phase change between "
@@ -371,9 +384,10 @@ class RowLinesConfig(StageConfig):
         "distortion and uneven ground at the image sides do not)"
     )
     min_mean_score: float = Field(
-        0.3, ge=0, le=1, description="mean normalised correlation along the best path below "
-        "which there is no periodic row pattern (ok=False; CRBD images 0.3-0.9, random "
-        "green pixels ≈ 0.2), ratio"
+        0.42, ge=0, le=1, description="mean normalised correlation along the best path below "
+        "which there is no periodic row pattern (ok=False; all 141 CRBD images 0.465-0.9; "
+        "30 % random green pixels or blobs at 160×120, 30 images: 0.19-0.40, mean 0.28), "
+        "ratio"
     )
     min_exg_contrast: float = Field(
         0.03, ge=0, description="smallest ExG gap between the vegetation and soil means for "

@@ -20,8 +20,14 @@ curved, with the spacing d linear in v for flat ground seen through an ideal len
    every spacing is judged on the same number of rows and wide rows cannot win by
    sharpness alone;
 3. the globally best smooth path (d(b), c(b)) over all bands by dynamic programming
-   from the bottom band up, with a quadratic penalty on the change of spacing and phase
-   (vectorised over the states: one gather per band);
+   from the bottom band up, with a quadratic penalty on the change of spacing and phase;
+   the largest move per band is set in pixels per image row (``max_spacing_change_px``,
+   ``max_row_shift_px``), as flat-ground perspective has it (d = α(v − v_horizon)
+   changes by α px per row at every v), so near the horizon, where d is small, a band
+   may move several log-spacing and phase bins (a fixed bin limit held the far rows back:
+   in CRBD's ground truth 3.6 % of 4-row bands move the phase more than 2 bins of d/32,
+   1 % more than 4); the cost separates into a spacing and a phase part, so each band takes the best
+   phase move per spacing, then the best spacing move (two gathers per band);
 4. each band's (d, c) refined between grid states by a parabola through its score and
    the neighbouring states (the spacing grid is ~7 % per step, coarse for the 10 %-of-d
    CRBD tolerance);
@@ -170,38 +176,80 @@ def _periodic_scores(prof: np.ndarray, width: int, config: RowLinesConfig
     return corr / (spread * template_norm)[:, :, None], d, phase
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
+class _Moves:
+    """DP moves between (spacing, phase) grid states, per source spacing index:
+    ``d_steps`` (n_sd,) and ``phi_steps`` (n_sphi,) in bins, their costs ``d_cost``
+    (n_sd, n_d) and ``phi_cost`` (n_d, n_sphi, 1), +inf beyond the source spacing's limit."""
+
+    d_steps: np.ndarray
+    phi_steps: np.ndarray
+    d_cost: np.ndarray
+    phi_cost: np.ndarray
+
+
+def _step_limits(d: np.ndarray, config: RowLinesConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Largest move per band from each spacing d (n_d,) px, in spacing bins and in phase
+    bins: what ``max_spacing_change_px`` and ``max_row_shift_px`` per image row allow (a
+    fixed change in pixels is more bins where d is small, near the horizon), but at
+    least what ``max_log_step`` and ``max_phase_step_bins`` allow → two (n_d,) float."""
+    log_step = np.log(d[1] / d[0])
+    band = config.band_px
+    d_floor = config.max_log_step * band / log_step
+    d_limit = np.maximum(d_floor, np.log1p(band * config.max_spacing_change_px / d) / log_step)
+    phi_limit = np.maximum(config.max_phase_step_bins,
+                           band * config.max_row_shift_px * config.phase_bins / d)
+    return np.maximum(d_limit, 1.0), phi_limit
+
+
 @functools.lru_cache(maxsize=8)
-def _transitions(n_d: int, n_phi: int, max_d_step: int, max_phase_step: int,
-                 penalty: float) -> tuple[np.ndarray, np.ndarray]:
-    """DP moves between flattened (d, phase) states: (n_moves, n_states) source index
-    (spacing clipped at the ends, phase circular) and (n_moves, 1) penalty."""
-    i_d, i_phi = np.meshgrid(np.arange(n_d), np.arange(n_phi), indexing="ij")
-    src, cost = [], []
-    for step_d in range(-max_d_step, max_d_step + 1):
-        for step_phi in range(-max_phase_step, max_phase_step + 1):
-            s_d = np.clip(i_d + step_d, 0, n_d - 1)
-            s_phi = (i_phi + step_phi) % n_phi
-            src.append((s_d * n_phi + s_phi).ravel())
-            cost.append(penalty * (step_d ** 2 + step_phi ** 2))
-    return np.array(src), np.array(cost)[:, None]
+def _moves(d_key: tuple[float, ...], config: RowLinesConfig) -> _Moves:
+    """The DP moves for the spacing grid ``d_key`` (n_d,) px: every step within the
+    source spacing's limits (see :func:`_step_limits`), at ``transition_penalty`` per
+    squared bin."""
+    d = np.asarray(d_key)
+    d_limit, phi_limit = np.ceil(_step_limits(d, config))
+    n_sd = int(d_limit.max())
+    n_sphi = min(int(phi_limit.max()), (config.phase_bins - 1) // 2)
+    d_steps, phi_steps = np.arange(-n_sd, n_sd + 1), np.arange(-n_sphi, n_sphi + 1)
+    d_cost = np.broadcast_to(config.transition_penalty * d_steps[:, None] ** 2.0,
+                             (d_steps.size, d.size)).copy()
+    d_cost[np.abs(d_steps)[:, None] > d_limit[None, :]] = np.inf
+    phi_cost = np.broadcast_to(config.transition_penalty * phi_steps[None, :] ** 2.0,
+                               (d.size, phi_steps.size)).copy()
+    phi_cost[np.abs(phi_steps)[None, :] > phi_limit[:, None]] = np.inf
+    return _Moves(d_steps, phi_steps, d_cost, phi_cost[:, :, None])
 
 
-def _best_path(score: np.ndarray, src: np.ndarray, cost: np.ndarray) -> np.ndarray:
-    """Highest-total path through (B, S) state scores from the last band (bottom) to the
-    first, moves given by ``src``/``cost`` (see :func:`_transitions`) → (B,) state."""
-    n_b, n_s = score.shape
-    cols = np.arange(n_s)
-    acc = score[-1].copy()
-    back = np.zeros((n_b, n_s), dtype=np.intp)
+def _best_path(score: np.ndarray, moves: _Moves) -> np.ndarray:
+    """Highest-total path through (B, n_d, n_phi) state scores from the last band
+    (bottom) to the first, with the moves of :func:`_moves` → (B,) flat state index
+    d·n_phi + phase. The move cost is a spacing part plus a phase part, so each band
+    takes the best phase move from every source spacing first (n_d·n_sphi·n_phi), then
+    the best spacing move (n_sd·n_d·n_phi), instead of all pairs of moves; the path is
+    traced back by re-scoring the moves into its own state only."""
+    n_b, n_d, n_phi = score.shape
+    score = score.astype(np.float32, copy=False)
+    phi_src = (np.arange(n_phi)[None, :] + moves.phi_steps[:, None]) % n_phi  # (n_sphi, n_phi)
+    d_src = np.clip(np.arange(n_d)[None, :] + moves.d_steps[:, None], 0, n_d - 1)  # (n_sd, n_d)
+    # the spacing cost is that of the source spacing's limits
+    d_cost = np.take_along_axis(moves.d_cost, d_src, axis=1).astype(np.float32)
+    phi_cost = moves.phi_cost.astype(np.float32)
+    acc = np.empty((n_b, n_d, n_phi), dtype=np.float32)  # best total from the bottom band
+    acc[-1] = score[-1]
     for b in range(n_b - 2, -1, -1):
-        cand = acc[src] - cost
-        best = np.argmax(cand, axis=0)
-        back[b] = src[best, cols]
-        acc = cand[best, cols] + score[b]
+        by_phase = (acc[b + 1][:, phi_src] - phi_cost).max(axis=1)  # (n_d, n_phi)
+        acc[b] = (by_phase[d_src] - d_cost[:, :, None]).max(axis=0) + score[b]
     path = np.empty(n_b, dtype=np.intp)
-    path[0] = int(np.argmax(acc))
+    i_d, i_phi = np.unravel_index(int(np.argmax(acc[0])), (n_d, n_phi))
+    path[0] = i_d * n_phi + i_phi
     for b in range(1, n_b):
-        path[b] = back[b - 1, path[b - 1]]
+        src_d, src_phi = d_src[:, i_d], phi_src[:, i_phi]  # (n_sd,), (n_sphi,)
+        total = (acc[b][src_d[:, None], src_phi[None, :]] - d_cost[:, i_d, None]
+                 - phi_cost[src_d, :, 0])  # (n_sd, n_sphi)
+        j_d, j_phi = np.unravel_index(int(np.argmax(total)), total.shape)
+        i_d, i_phi = src_d[j_d], src_phi[j_phi]
+        path[b] = i_d * n_phi + i_phi
     return path
 
 
@@ -292,12 +340,8 @@ def detect_row_lines(rgb: np.ndarray, config: RowLinesConfig | None = None) -> R
     score, d, phase = _periodic_scores(prof, w, config)
     score[~active] = 0.0
     n_b, n_d, n_phi = score.shape
-    log_step = np.log(d[1] / d[0])
-    max_d_step = max(1, int(np.ceil(config.max_log_step * config.band_px / log_step)))
-    src, cost = _transitions(n_d, n_phi, max_d_step, config.max_phase_step_bins,
-                             config.transition_penalty)
     flat = score.reshape(n_b, -1)
-    path = _best_path(flat, src, cost)
+    path = _best_path(score, _moves(tuple(d.tolist()), config))
     path_score = flat[np.arange(n_b), path]
     mean_score = float(path_score[active].mean())
     if mean_score < config.min_mean_score:
