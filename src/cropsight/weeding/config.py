@@ -343,7 +343,9 @@ class ClassifierConfig(StageConfig):
     """003_ §3.6: PCA and a crop / non-crop classifier."""
 
     model: Literal["lr", "knn", "mlp", "lda", "qda", "svm", "rf", "adaboost"] = Field(
-        "adaboost", description="classifier (003_ Tables 3-5: AdaBoost had the lowest CV error)"
+        "adaboost", description="classifier (003_ Tables 3-5: AdaBoost had the lowest CV "
+        "error; on a training set one tree separates it stops after that tree and P(crop) "
+        "takes two values: the shipped synthetic models use svm, default_model.DEFAULT_MODEL)"
     )
     pca_variance: float = Field(
         0.99, gt=0, le=1, description="share of feature variance kept by the PCA"
