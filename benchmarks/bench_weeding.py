@@ -21,8 +21,10 @@
 
 1b. Stem estimators on the crops the pipeline found (shipped classifier): image centroid,
    footprint centroid, height-weighted footprint, crown top (footprint centroid of the
-   highest 15 / 30 / 50 % of points; 30 % is the default stem_from=canopy_top), wavelet
-   peak at the canopy scale; per growth bin, plants cut by the view apart.
+   highest 15 / 30 / 50 % of points; 30 % is the default stem_from=canopy_top), the top
+   30 % with the view's cut modelled (stems.truncated_crown_stems, the default for crowns
+   the view cuts), wavelet peak at the canopy scale; per growth bin, plants cut by the
+   view apart. --stem-truncation off: the image centroid for crowns the view cuts.
 
 Run: python benchmarks/bench_weeding.py [--scenes-per-cell N]
      [--skip synth,stems,cwfid,peese,speed]
@@ -65,6 +67,7 @@ from cropsight.weeding import (
     scene_training_set,
     stems_to_ground,
 )
+from cropsight.weeding.stems import truncated_crown_stems
 
 DATA = Path(os.environ.get("CROPSIGHT_DATA",
                           Path(__file__).resolve().parents[2] / "shared" / "data"))
@@ -186,7 +189,8 @@ def _majority_crop(instances: np.ndarray, n_crop: int) -> int:
 
 # --- 1b. stem estimators -----------------------------------------------------------------
 STEM_ESTIMATORS = ("image centroid", "footprint", "height-weighted", "crown top 15 %",
-                   "crown top 30 %", "crown top 50 %", "wavelet peak (canopy scale)")
+                   "crown top 30 %", "crown top 50 %", "crown 30 %, view-truncated",
+                   "wavelet peak (canopy scale)")
 
 
 def stem_estimators(scenes_per_cell: int, crops: list[str]) -> None:
@@ -221,6 +225,10 @@ def stem_estimators(scenes_per_cell: int, crops: list[str]) -> None:
                     hmap = above_ground_map(seg.height_m, seg.vegetation)
                     edge = pipe._view_edge(r.labels.shape)
                     pixel_m = g.camera_height_m / cam.fx
+                    # the shipped default: top 30 % with the view's cut modelled
+                    trunc_g, _ = truncated_crown_stems(
+                        r.labels, cloud.xyz, cloud.valid, len(r.plants), g, cam, 0.3,
+                        *pipe._view_distance(r.labels.shape))
                     for p in r.crops:
                         m = r.labels == p.plant_id
                         j = _majority_crop(tr.plant_instances[m], n_crop)
@@ -245,6 +253,7 @@ def stem_estimators(scenes_per_cell: int, crops: list[str]) -> None:
                                                      np.array([radius / pixel_m / math.sqrt(2)]))
                         v, u = np.unravel_index(np.argmax(np.where(m, resp[0], -np.inf)),
                                                 m.shape)
+                        est["crown 30 %, view-truncated"] = trunc_g[p.plant_id - 1, :2]
                         est["wavelet peak (canopy scale)"] = stems_to_ground(
                             np.array([[u, v]]), cam, g)[0, :2]
                         cut = bool((m & edge).any())
