@@ -138,6 +138,23 @@ def test_best_path_follows_fast_phase_moves_at_small_spacing():
         np.testing.assert_array_equal(path, 2 * n_phi + np.arange(n_b))
 
 
+def test_best_path_spacing_never_grows_upwards():
+    """A ridge whose spacing is larger in the upper bands (index 0 = top) than below:
+    with spacing_shrinks_upwards the path never takes a larger spacing in the band above;
+    without, it follows the ridge."""
+    d = np.geomspace(10.0, 80.0, 8)
+    n_b, n_phi = 8, 32
+    score = np.zeros((n_b, d.size, n_phi), np.float32)
+    ridge_d = np.where(np.arange(n_b) < n_b // 2, 5, 3)  # top bands at the larger spacing
+    score[np.arange(n_b), ridge_d, 0] = 1.0
+    free = RowLinesConfig(spacing_shrinks_upwards=False, max_spacing_change_px=100.0)
+    path_d = _best_path(score, _moves(tuple(d.tolist()), free)) // n_phi
+    np.testing.assert_array_equal(path_d, ridge_d)
+    shrink = RowLinesConfig(max_spacing_change_px=100.0)
+    path_d = _best_path(score, _moves(tuple(d.tolist()), shrink)) // n_phi
+    assert np.all(path_d[:-1] <= path_d[1:])  # each band's spacing ≤ the one below
+
+
 def test_parabola_offset_exact_vertex():
     """Scores on a parabola with its vertex at x0 (steps from the centre) give x0; a centre
     that is not a maximum gives 0."""
@@ -203,6 +220,6 @@ def test_crbd_crda(dataset):
         rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
         ours.append(crda_crbd(detect_row_lines(rgb).u_px, gt))
         naive.append(crda_crbd(naive_row_lines(rgb).u_px, gt))
-    # measured on these 36 images: ours 0.830, naive 0.518 (all 141: ours 0.849, naive 0.521)
+    # measured on these 36 images: ours 0.830, naive 0.518 (all 141: ours 0.852, naive 0.521)
     assert np.mean(ours) > 0.78
     assert np.mean(ours) > np.mean(naive) + 0.1

@@ -363,6 +363,13 @@ class RowLinesConfig(StageConfig):
     phase_bins: int = Field(
         32, ge=8, description="candidate row phases c/d per spacing (c resolution d/bins), count"
     )
+    spacing_shrinks_upwards: bool = Field(
+        True, description="the DP never lets the row spacing grow from one band to the band "
+        "above: flat ground below the horizon is farther the higher its image row and d ∝ "
+        "1/depth (CRBD ground truth: d shrinks downwards in 0.02 % of image rows, one image, by "
+        "≤ 0.032 px per row; CRDA first/second half 0.857/0.841 without, 0.862/0.842 with), "
+        "flag"
+    )
     max_phase_step_bins: int = Field(
         2, ge=1, description="change of the phase from one band to the next that the DP "
         "always allows (more where max_row_shift_px needs it), bins"
@@ -384,9 +391,9 @@ class RowLinesConfig(StageConfig):
         "distortion and uneven ground at the image sides do not)"
     )
     min_mean_score: float = Field(
-        0.42, ge=0, le=1, description="mean normalised correlation along the best path below "
-        "which there is no periodic row pattern (ok=False; all 141 CRBD images 0.465-0.9; "
-        "30 % random green pixels or blobs at 160×120, 30 images: 0.19-0.40, mean 0.28), "
+        0.39, ge=0, le=1, description="mean normalised correlation along the best path below "
+        "which there is no periodic row pattern (ok=False; all 141 CRBD images 0.45-0.9; "
+        "30 % random green pixels or blobs at 160×120, 30 images: 0.13-0.32, mean 0.22), "
         "ratio"
     )
     min_exg_contrast: float = Field(

@@ -27,7 +27,9 @@ curved, with the spacing d linear in v for flat ground seen through an ideal len
    may move several log-spacing and phase bins (a fixed bin limit held the far rows back:
    in CRBD's ground truth 3.6 % of 4-row bands move the phase more than 2 bins of d/32,
    1 % more than 4); the cost separates into a spacing and a phase part, so each band takes the best
-   phase move per spacing, then the best spacing move (two gathers per band);
+   phase move per spacing, then the best spacing move (two gathers per band); the
+   spacing never grows from one band to the one above (``spacing_shrinks_upwards``:
+   ground seen below the horizon is farther the higher its image row, and d ∝ 1/depth);
 4. each band's (d, c) refined between grid states by a parabola through its score and
    the neighbouring states (the spacing grid is ~7 % per step, coarse for the 10 %-of-d
    CRBD tolerance);
@@ -206,7 +208,8 @@ def _step_limits(d: np.ndarray, config: RowLinesConfig) -> tuple[np.ndarray, np.
 def _moves(d_key: tuple[float, ...], config: RowLinesConfig) -> _Moves:
     """The DP moves for the spacing grid ``d_key`` (n_d,) px: every step within the
     source spacing's limits (see :func:`_step_limits`), at ``transition_penalty`` per
-    squared bin."""
+    squared bin; with ``spacing_shrinks_upwards`` no step to a larger spacing in the band
+    above."""
     d = np.asarray(d_key)
     d_limit, phi_limit = np.ceil(_step_limits(d, config))
     n_sd = int(d_limit.max())
@@ -215,6 +218,10 @@ def _moves(d_key: tuple[float, ...], config: RowLinesConfig) -> _Moves:
     d_cost = np.broadcast_to(config.transition_penalty * d_steps[:, None] ** 2.0,
                              (d_steps.size, d.size)).copy()
     d_cost[np.abs(d_steps)[:, None] > d_limit[None, :]] = np.inf
+    if config.spacing_shrinks_upwards:
+        # source (the band below) − target (this band) = step: a negative step would
+        # make the spacing grow towards the horizon
+        d_cost[d_steps < 0] = np.inf
     phi_cost = np.broadcast_to(config.transition_penalty * phi_steps[None, :] ** 2.0,
                                (d.size, phi_steps.size)).copy()
     phi_cost[np.abs(phi_steps)[None, :] > phi_limit[:, None]] = np.inf
