@@ -14,7 +14,6 @@ from cropsight.synth.rows import RowsSceneConfig, render_rows
 
 REPEATS = 15
 #: CRBD's u of the centre of 0-based pixel column 0 (see :func:`crbd`), px
-CRBD_PIXEL_CENTRE_U = 0.5
 #: open-loop frames: (path, robot yaw from the rows (deg), robot x (m)); seeds 100 + i
 OPEN_LOOP_POSES = [
     ("straight", 0.0, 0.0), ("straight", 4.0, 0.08), ("straight", -6.0, -0.1),
@@ -65,14 +64,13 @@ def naive_navigation(rgb: np.ndarray, disparity: np.ndarray) -> tuple[float, flo
 def crbd() -> None:
     """CRDA (Vidović et al. 2016, CRDA.m rule) of our row lines and of the naive baseline
     on CRBD, all images and per half (the first half was used for tuning), with the CPU
-    and wall time per image, ours and naive interleaved. Also with our columns moved by
-    CRBD_PIXEL_CENTRE_U: cropsight's columns have pixel centres at integers, CRBD's u is
-    measured from the left image edge (createGTImage.m draws u on 0-based pixel floor(u),
-    so pixel i spans u in [i, i + 1) and its centre is u = i + 0.5)."""
+    and wall time per image, ours and naive interleaved. Columns are converted to CRBD's u
+    (from the left image edge, pixel centre at i + 0.5: ``crbd_u_from_columns``); the score
+    of the unconverted columns (half a pixel to the left) is printed below for comparison."""
     import cv2
 
     from cropsight.eval.bench import data_root
-    from cropsight.eval.metrics import crda_crbd, read_crbd_gt
+    from cropsight.eval.metrics import crbd_u_from_columns, crda_crbd, read_crbd_gt
     from cropsight.rows import detect_row_lines, naive_row_lines
 
     root = data_root()
@@ -83,7 +81,7 @@ def crbd() -> None:
     methods = {"ours": lambda rgb: detect_row_lines(rgb).u_px,
                "naive": lambda rgb: naive_row_lines(rgb).u_px}
     scores = {name: [] for name in methods}
-    centred = {name: [] for name in methods}
+    unconverted = {name: [] for name in methods}
     cpu = {name: [] for name in methods}
     wall = {name: [] for name in methods}
     paths = sorted((root / "images").iterdir())
@@ -98,8 +96,8 @@ def crbd() -> None:
             u = method(rgb)
             cpu[name].append(time.process_time() - t_cpu)
             wall[name].append(time.perf_counter() - t_wall)
-            scores[name].append(crda_crbd(u, gt))
-            centred[name].append(crda_crbd(u + CRBD_PIXEL_CENTRE_U, gt))
+            scores[name].append(crda_crbd(crbd_u_from_columns(u), gt))
+            unconverted[name].append(crda_crbd(u, gt))
     blas.restore_original_limits()
     half = len(paths) // 2
     for name in methods:
@@ -110,9 +108,9 @@ def crbd() -> None:
               f"{1000 * np.median(wall[name]):.1f} ms (medians, 1 BLAS thread, load "
               f"{_load_average()}) (target CRDA 0.85)")
     for name in methods:
-        s = np.array(centred[name])
-        print(f"CRBD CRDA {name}, columns + {CRBD_PIXEL_CENTRE_U} px (CRBD's u of a pixel "
-              f"centre): all {s.mean():.3f}, first half {s[:half].mean():.3f}, second half "
+        s = np.array(unconverted[name])
+        print(f"CRBD CRDA {name}, columns not converted to CRBD's u (half a pixel left): "
+              f"all {s.mean():.3f}, first half {s[:half].mean():.3f}, second half "
               f"{s[half:].mean():.3f}")
 
 

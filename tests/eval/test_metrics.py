@@ -13,6 +13,7 @@ from cropsight.eval.metrics import (
     angle_error_deg,
     bad_pixel_rate,
     crbd_gt_rows,
+    crbd_u_from_columns,
     crda,
     crda_crbd,
     disparity_density,
@@ -292,6 +293,19 @@ def test_crda_crbd_best_shift_and_whole_image_rows():
     assert crda_crbd(whole, gt) == pytest.approx(1.0)
     # half a spacing off matches no GT row at all
     assert crda_crbd(exact + 0.5 * gt.d[:, None], gt) == 0.0
+
+
+def test_crbd_u_of_a_pixel_column_is_its_centre():
+    # createGTImage.m draws GT u on 0-based pixel floor(u): pixel 153 holds u in [153, 154)
+    np.testing.assert_allclose(crbd_u_from_columns([153, np.nan]), [153.5, np.nan])
+    gt = _synthetic_gt()
+    exact = crbd_gt_rows(gt.c, gt.d, 3)
+    drawn_columns = np.floor(exact)  # the pixels the authors' reader marks
+    converted = crda_crbd(crbd_u_from_columns(drawn_columns), gt)
+    assert converted > crda_crbd(drawn_columns, gt)
+    assert converted > 0.99
+    with pytest.raises(InputError, match="empty"):
+        crbd_u_from_columns([])
 
 
 def test_crda_crbd_shift_range_is_limited():

@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from cropsight.errors import InputError
-from cropsight.eval.metrics import CrbdGroundTruth, crbd_gt_rows, crda_crbd, read_crbd_gt
+from cropsight.eval.metrics import (
+    CrbdGroundTruth,
+    crbd_gt_rows,
+    crbd_u_from_columns,
+    crda_crbd,
+    read_crbd_gt,
+)
 from cropsight.rows import RowLinesConfig, detect_row_lines, naive_row_lines
 from cropsight.rows.row_lines import (
     _best_path,
@@ -218,8 +224,8 @@ def test_crbd_crda(dataset):
     for path in images:
         gt = read_crbd_gt(root / "gt" / f"{path.stem}.crp")
         rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
-        ours.append(crda_crbd(detect_row_lines(rgb).u_px, gt))
-        naive.append(crda_crbd(naive_row_lines(rgb).u_px, gt))
-    # measured on these 36 images: ours 0.830, naive 0.518 (all 141: ours 0.852, naive 0.521)
-    assert np.mean(ours) > 0.78
+        ours.append(crda_crbd(crbd_u_from_columns(detect_row_lines(rgb).u_px), gt))
+        naive.append(crda_crbd(crbd_u_from_columns(naive_row_lines(rgb).u_px), gt))
+    # measured on these 36 images: ours 0.846, naive 0.533 (all 141: ours 0.865, naive 0.537)
+    assert np.mean(ours) > 0.8
     assert np.mean(ours) > np.mean(naive) + 0.1

@@ -309,15 +309,15 @@ def _crbd_crda(root: Path) -> list[tuple[str, float, int]]:
     peaks tracked bottom-up, :func:`~cropsight.rows.row_lines.naive_row_lines`)."""
     import cv2
 
-    from cropsight.eval.metrics import crda_crbd, read_crbd_gt
+    from cropsight.eval.metrics import crbd_u_from_columns, crda_crbd, read_crbd_gt
     from cropsight.rows.row_lines import detect_row_lines, naive_row_lines
 
     ours, naive = [], []
     for path in sorted((root / "images").iterdir()):
         rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
         gt = read_crbd_gt(root / "gt" / f"{path.stem}.crp")
-        ours.append(crda_crbd(detect_row_lines(rgb).u_px, gt))
-        naive.append(crda_crbd(naive_row_lines(rgb).u_px, gt))
+        ours.append(crda_crbd(crbd_u_from_columns(detect_row_lines(rgb).u_px), gt))
+        naive.append(crda_crbd(crbd_u_from_columns(naive_row_lines(rgb).u_px), gt))
     return [("CRDA on CRBD", float(np.mean(ours)), len(ours)),
             ("CRDA on CRBD, naive ExG column peaks", float(np.mean(naive)), len(naive))]
 

@@ -8,7 +8,10 @@ Crop rows use the Crop Row Benchmark Dataset (CRBD) conventions of Vidović, Cup
 Hocenski, "Crop row detection by global energy minimization", Pattern Recognition 60
 (2016): image rows ``v`` count from the top (0-based here), ``u`` is the column in pixels
 from the left image edge, and GT crop rows cross image row ``v`` at
-``u = c_v + k * d_v + W / 2`` for integer ``k`` (``W = 320`` in CRBD).
+``u = c_v + k * d_v + W / 2`` for integer ``k`` (``W = 320`` in CRBD). CRBD's ``u`` is
+continuous from the left image *edge* (the authors' ``createGTImage.m`` draws ``u`` on
+0-based pixel ``floor(u)``), while cropsight's columns put pixel centres on integers:
+convert detections with :func:`crbd_u_from_columns` before scoring them.
 """
 
 from __future__ import annotations
@@ -36,6 +39,8 @@ __all__ = [
     "crbd_gt_rows",
     "crda",
     "crda_crbd",
+    "crbd_u_from_columns",
+    "CRBD_PIXEL_CENTRE_U",
     "CRBD_IMAGE_WIDTH_PX",
     "CRBD_IMAGE_HEIGHT_PX",
     "CRDA_SIGMA",
@@ -45,6 +50,9 @@ __all__ = [
 #: CRBD image size (pixels); the authors' createGTImage.m and CRDA.m hard-code it.
 CRBD_IMAGE_WIDTH_PX = 320
 CRBD_IMAGE_HEIGHT_PX = 240
+#: CRBD's u of the centre of 0-based pixel column i is i + 0.5: createGTImage.m draws u on
+#: pixel floor(u), so pixel i spans u in [i, i + 1).
+CRBD_PIXEL_CENTRE_U = 0.5
 #: CRDA tolerance as a fraction of the row spacing (Vidović et al. 2016, CRDA.m default).
 CRDA_SIGMA = 0.1
 #: Number of adjacent GT rows over which CRDA.m slides the m-row group (its default 9).
@@ -373,6 +381,12 @@ def crbd_gt_rows(
     return c[:, None] + k[None, :] * d[:, None] + image_width_px / 2.0
 
 
+def crbd_u_from_columns(columns_px) -> np.ndarray:
+    """CRBD ``u`` (pixels from the left image edge) of cropsight image columns (pixel centres
+    at integers): ``u = column + 0.5``. ``columns_px``: any shape, NaN kept. Returns float64."""
+    return _as_array(columns_px, "columns_px").astype(np.float64) + CRBD_PIXEL_CENTRE_U
+
+
 def crda(pred_u, gt_u, spacing_px, sigma: float = CRDA_SIGMA) -> float:
     """Crop row detection accuracy of detections already paired with GT rows.
 
@@ -425,8 +439,9 @@ def crda_crbd(
     detections are matched, as a group, to the adjacent GT rows they fit best.
 
     Args:
-        pred_u: (H, m) detected columns for every image row (H = ``gt.first_row + V``, rows
-            above the crop are ignored) or (V, m) for the GT rows only; pixels, NaN = none.
+        pred_u: (H, m) detected CRBD ``u`` for every image row (H = ``gt.first_row + V``,
+            rows above the crop are ignored) or (V, m) for the GT rows only; pixels from the
+            left image edge (see :func:`crbd_u_from_columns`), NaN = none.
             ``m`` must be odd (CRDA.m's rule).
         gt: from :func:`read_crbd_gt`.
 
