@@ -13,7 +13,7 @@ import math
 
 import cv2
 import numpy as np
-from scipy.special import log_ndtr
+from scipy.special import erfcx
 
 from cropsight.camera.intrinsics import Intrinsics
 from cropsight.cloud import GroundFit
@@ -168,7 +168,7 @@ def truncated_crown_stems(
     labels: np.ndarray, xyz_camera: np.ndarray, valid: np.ndarray, count: int,
     ground: GroundFit, camera: Intrinsics, top_share: float,
     view_dist_px: np.ndarray, view_out: np.ndarray, reach_sigmas: float = 3.0,
-    iterations: int = 24,
+    iterations: int = 16,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Crown stems (:func:`canopy_top_stems`) that account for the view cutting the crown.
 
@@ -178,7 +178,8 @@ def truncated_crown_stems(
             edge (px) and (H, W, 2) outward unit direction from :func:`view_distance`;
         reach_sigmas: plants whose crown comes closer to the edge than this × its spread
             get the truncated fit (the others keep the plain centroid, which it equals
-            there); iterations: bisection steps of the fit (each halves the interval).
+            there); iterations: safeguarded Newton steps of the fit (a step that leaves the
+            bracket of the root is a bisection: 16 leave under 0.05 mm).
 
     A crown near the edge of the view is only seen on its inner side: a point at height z
     is in view only up to the edge of the view at z, which for a tall plant near the image
@@ -188,9 +189,10 @@ def truncated_crown_stems(
     its σ is measured along the edge (fully seen), and the stem's position across the edge
     is the maximum-likelihood mean of a normal truncated, for each point, at that point's
     own distance to the edge at its depth (dist_px · z / fx). The log-likelihood is
-    concave in the mean (a sum of exponential-family terms), so bisection on its
-    derivative finds it; all cut crowns are fitted at once. Returns (K, 3) ground-frame m
-    (z = 0) and (K, 2) pixels (u, v); NaN for a plant without a valid point.
+    concave in the mean (a sum of exponential-family terms), so Newton's method on its
+    derivative, kept inside a bracket of the root, finds it; all cut crowns at once.
+    Returns (K, 3) ground-frame m (z = 0) and (K, 2) pixels (u, v); NaN for a plant
+    without a valid point.
     """
     if view_dist_px.shape != labels.shape or view_out.shape != labels.shape + (2,):
         raise InputError(f"view distance {view_dist_px.shape} and direction {view_out.shape} "
@@ -242,14 +244,20 @@ def truncated_crown_stems(
     np.minimum.at(lo, ids, xn)
     np.maximum.at(hi, ids, b)
     lo, hi = np.where(ok, lo - sigma, 0.0), np.where(ok, hi + sigma, 0.0)
-    half_log_2pi = 0.5 * math.log(2 * math.pi)
-    for _ in range(iterations):  # the score decreases with the mean: bisection per plant
-        mu = 0.5 * (lo + hi)
+    root_2_over_pi, inv_root_2 = math.sqrt(2 / math.pi), -1 / math.sqrt(2)
+    mu = np.clip(np.zeros(m), lo, hi)  # start at the plain centroid
+    for _ in range(iterations):  # safeguarded Newton on the decreasing score, per plant
         beta = (b - mu[ids]) / sig
-        mills = np.exp(-0.5 * beta * beta - half_log_2pi - log_ndtr(beta))
-        up = np.bincount(ids, w * ((xn - mu[ids]) / sig + mills), m) > 0
+        mills = root_2_over_pi / erfcx(inv_root_2 * beta)  # φ(β) / Φ(β), stable
+        score = np.bincount(ids, w * ((xn - mu[ids]) / sig + mills), m)
+        slope = -np.bincount(ids, w * (1 - mills * (beta + mills)), m) / np.where(ok, sigma, 1)
+        up = score > 0
         lo, hi = np.where(up, mu, lo), np.where(up, hi, mu)
-    shift = np.where(ok, 0.5 * (lo + hi), 0.0)[1:]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            step = mu - score / slope
+        inside = np.isfinite(step) & (step > lo) & (step < hi)
+        mu = np.where(inside, step, 0.5 * (lo + hi))
+    shift = np.where(ok, mu, 0.0)[1:]
     moved = ok[1:]
     stems_g[moved, :2] += shift[moved, None] * normal[1:][moved, :2]
     return stems_g, _ground_to_pixels(stems_g, T, camera)
