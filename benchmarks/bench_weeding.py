@@ -99,9 +99,6 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
             if truncation is not None:
                 base = base.replace(extraction=base.extraction.replace(
                     stem_view_truncation=truncation).model_dump())
-            if truncation is not None:
-                base = base.replace(extraction=base.extraction.replace(
-                    stem_view_truncation=truncation).model_dump())
             if rows:
                 base = base.replace(planting={"enabled": True})
             if spacing is not None:
@@ -449,9 +446,6 @@ def main() -> None:
                     help="synthetic beds with --default-model: override extraction.stem_from")
     ap.add_argument("--crown-regroup", choices=("on", "off"), default=None,
                     help="synthetic beds with --default-model: override extraction.crown_regroup")
-    ap.add_argument("--stem-truncation", choices=("on", "off"), default=None,
-                    help="synthetic beds with --default-model: override "
-                    "extraction.stem_view_truncation (crowns cut by the view)")
     ap.add_argument("--stem-truncation", choices=("on", "off"), default=None,
                     help="synthetic beds with --default-model: override "
                     "extraction.stem_view_truncation (crowns cut by the view)")
