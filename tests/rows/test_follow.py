@@ -71,7 +71,9 @@ def test_goal_point_on_the_fitted_curve():
     assert gx == pytest.approx(0.1 * gy * gy, abs=3e-3)
     lx, ly = r.goal_point_m(1.0, local_width_m=0.6)  # the local re-fit of an exact quadratic
     assert lx == pytest.approx(gx, abs=2e-3) and ly == pytest.approx(gy, abs=2e-3)
-    assert np.allclose(r.local_coeffs(1.0, 0.6), r.coeffs, atol=5e-3)
+    ys = np.linspace(0.5, 1.5, 11) - r.y_ref_m  # the curve near the window, as x(y − y_ref)
+    assert np.allclose(np.polyval(r.local_coeffs(1.0, 0.6), ys), np.polyval(r.coeffs, ys),
+                       atol=5e-3)
     failed = fit_followed_row(np.zeros((0, 3)))
     assert all(math.isnan(v) for v in failed.goal_point_m(1.0))
 
@@ -101,6 +103,33 @@ def test_joint_local_fit_pools_the_neighbour_rows():
     # measured: 32 mm alone, 6.2 mm jointly (the followed row still weighs 1/5 of the shape)
     assert errors[True] < 0.3 * errors[False]
     assert errors[True] < 0.01
+
+
+def test_joint_local_fit_on_concentric_arcs_seen_off_centre():
+    # five concentric circles (followed radius 4 m, centre to the right), the robot turned
+    # 6° away from the tangent: each row's slope differs (k·y), which the local model
+    # carries; the goal of the re-fit lies on the true followed circle
+    R, spacing, turn = 4.0, 0.75, math.radians(6.0)
+    cells = []
+    for k in range(-2, 3):
+        r = R - k * spacing
+        phi = np.arange(-0.5, 4.5, 0.02) / r
+        px, py = R - r * np.cos(phi), r * np.sin(phi)  # circles about (R, 0)
+        x = px * math.cos(turn) - py * math.sin(turn)
+        y = px * math.sin(turn) + py * math.cos(turn)
+        cells.append(np.stack([x, y, np.full_like(x, 0.1)], axis=1))
+    cells = np.concatenate(cells)
+    cfg = FollowConfig(window_near_m=-1.0)
+    row = fit_followed_row(cells, cfg, y_ref_m=-0.5)
+    assert row.ok and set(np.unique(row.fitted_rows)) == {-2, -1, 0, 1, 2}
+    gx, gy = row.goal_point_m(1.0, 0.0, local_width_m=1.0)
+    # back to the circles' frame: the goal is R from the centre, 1 m from the reference
+    cx, cy = R * math.cos(turn), R * math.sin(turn)
+    assert math.hypot(gx - cx, gy - cy) == pytest.approx(R, abs=3e-3)
+    assert math.hypot(gx, gy + 0.5) == pytest.approx(1.0, abs=2e-3)
+    # the local window is no wider than the followed row's cells reach behind its centre
+    narrow = fit_followed_row(cells[cells[:, 1] > 0.5], cfg, y_ref_m=-0.5)
+    assert np.allclose(narrow.local_coeffs(0.55, 1.0), narrow.local_coeffs(0.55, 0.6))
 
 
 def test_fit_followed_row_degenerate_and_bad():

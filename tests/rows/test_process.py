@@ -1,5 +1,6 @@
 """The whole rows step on exact synthetic RGB-D and stereo frames."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -65,6 +66,22 @@ def test_end_of_row_reported_after_tracked_rows(rows_frame):
     statuses = [process(rows_frame(t_s=3 + i, crop=False), state, cfg).track_status
                 for i in range(cfg.tracking.end_of_row_frames)]
     assert statuses[0] == "held" and statuses[-1] == "end_of_row"
+
+
+def test_end_of_row_clears_the_cell_history(rows_frame):
+    # frames with an odometry pose fill the cell history; the headland (end of row) empties
+    # it, so the next row does not start from this row's plants
+    cfg = RowsConfig()
+    state = RowsState.for_config(cfg)
+    for i in range(3):
+        frame = dataclasses.replace(rows_frame(t_s=i), pose=np.eye(4))
+        assert process(frame, state, cfg).ok
+    assert len(state.cell_history.frames) == 3
+    held = process(dataclasses.replace(rows_frame(t_s=3, crop=False), pose=np.eye(4)), state, cfg)
+    assert held.track_status == "held" and len(state.cell_history.frames) == 3
+    for i in range(1, cfg.tracking.end_of_row_frames):
+        last = process(rows_frame(t_s=3 + i, crop=False), state, cfg)
+    assert last.track_status == "end_of_row" and state.cell_history.frames == []
 
 
 def test_stereo_frame_with_given_disparity(rows_scene):

@@ -235,15 +235,16 @@ class FollowConfig(StageConfig):
         "robot reference point, else the frame is a headland (no crop ahead), m",
     )
     history_frames: int = Field(
-        20, ge=0, description="frames with an odometry pose keep the crop cells of this "
+        40, ge=0, description="frames with an odometry pose keep the crop cells of this "
         "many earlier frames, carried into the current ground frame by the vehicle's motion "
         "(a local map: fills the ground the camera has passed, under the pure-pursuit goal; "
         "0 = off). bench_closedloop, 6 seeds: steering error S 1.66° / O 1.60° with 10, "
         "S 1.61° with 20 (cells near the goal were seen from farther, with the neighbour "
-        "rows in view), count",
+        "rows in view); 40 with history_behind_m 1.5 and the local re-fit along the row: "
+        "S 1.20° / O 1.35°, count",
     )
     history_behind_m: float = Field(
-        0.6, ge=0, description="carried-over cells are kept down to this distance behind "
+        1.5, ge=0, description="carried-over cells are kept down to this distance behind "
         "the camera foot, m",
     )
     local_fit_joint: bool = Field(
@@ -252,6 +253,32 @@ class FollowConfig(StageConfig):
         "shape) instead of the followed row alone: a row's few plants near the goal scatter "
         "about its centre line (synthetic rows: 3 cm), its neighbours' plants average that "
         "out (bench_closedloop with history_frames 20: S 1.61° → 1.42° steering error)",
+    )
+    local_min_width_m: float = Field(
+        0.6, gt=0, description="the local re-fit's σ (steering.goal_local_width_m) shrinks "
+        "to the distance the followed row's cells reach behind the goal, down to this (a "
+        "fresh start without cell history: S-path test loop, 30 steps, 160×120: steering "
+        "error 2.02° with a fixed σ of 1 m, 1.42° with 0.6 m), m",
+    )
+    local_fit_along_row: bool = Field(
+        True, description="the joint local re-fit is repeated in a frame turned to the "
+        "followed row's tangent at the goal: rows are equally spaced along its normal, not "
+        "along the vehicle's x axis (exact plant positions of bench_closedloop's 6 S / 6 O "
+        "fields: steering error against the true path S 1.11° → 0.99°, O 0.80° → 0.74°; "
+        "noise-free rows: O 0.68° → 0.09°)",
+    )
+    local_equal_spacing: bool = Field(
+        True, description="the joint local re-fit ties the rows' intercepts to a lattice "
+        "a_k = a_0 + kΔ (True) or gives each row its own (False: the neighbours inform only "
+        "the shape). The camera sees the near side of a neighbour row's plants, so its crop "
+        "cells lie 2–4 cm toward the robot (measured on a bench_closedloop S field), unequally "
+        "left and right; through the lattice that moves the followed row, flag",
+    )
+    local_reassign_iterations: int = Field(
+        2, ge=0, description="the joint local re-fit re-assigns every crop cell within 3σ "
+        "of the goal to the nearest row of its own model this many times (the far part of "
+        "the joint fit assigns the cells first; on O rows of radius 4 m its quadratic has "
+        "left the rows 3 m ahead), count",
     )
 
 
@@ -278,8 +305,11 @@ class SteeringConfig(StageConfig):
         "the fitted centre curve (exact on arcs; needs no extrapolation of ψ, e back to a "
         "robot centre the camera does not see); False: on the line through (ψ, e)")
     goal_local_width_m: float = Field(
-        0.6, ge=0, description="> 0: the goal point lies on a quadratic re-fitted to the "
-        "followed row's cells with Gaussian weights of this σ around it (0: the joint fit), m")
+        1.0, ge=0, description="> 0: the goal point lies on a quadratic re-fitted to the "
+        "rows' cells with Gaussian weights of this σ around it (0: the joint fit; σ shrinks "
+        "to follow.local_min_width_m where the cells do not reach behind the goal). With 40 "
+        "history frames, 1.5 m behind, 2 + 2 recorded bench_closedloop runs: steering error "
+        "S 1.07° / O 1.23° with 0.6, S 0.95° / O 1.17° with 1.0, m")
     curvature_feedforward: bool = Field(
         True, description="the line form (ψ, e; also used while a track is held) adds the "
         "row's fitted curvature: κ = 2 x_goal / L_d² + κ_row (a plain line law settles "

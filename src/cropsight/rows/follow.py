@@ -47,6 +47,12 @@ GOAL_SAMPLES = 1001
 #: the local re-fit around the goal: a quadratic, from at least this many cells
 LOCAL_FIT_DEGREE = 2
 LOCAL_FIT_MIN_CELLS = 12
+#: cells farther than this many σ of the local window from its centre are not re-assigned
+LOCAL_WINDOW_SIGMAS = 3.0
+#: the local fit is returned as a polynomial of this degree fitted over ±LOCAL_POLY_SIGMAS σ
+LOCAL_POLY_DEGREE = 4
+LOCAL_POLY_SIGMAS = 1.5
+LOCAL_POLY_SAMPLES = 61
 #: smallest horizontal length of a pose's forward axis (else it is not a ground vehicle)
 MIN_FORWARD_IN_PLANE = 0.5
 
@@ -82,21 +88,23 @@ class FollowedRow:
     def local_coeffs(self, y_centre_m: float, width_m: float) -> np.ndarray:
         """x(y − y_ref) quadratic (highest power first) re-fitted to the row's cells with
         Gaussian weights of σ ``width_m`` around ``y_centre_m`` (ground y, m): the curve
-        near one point, free of the far part's shape; the joint fit where too few cells."""
+        near one point, free of the far part's shape; the joint fit where too few cells.
+
+        With ``config.local_fit_joint`` and ≥ 2 fitted rows, every visible row is fitted at
+        once (:func:`_local_joint_fit`): the neighbours' plants average out the scatter of
+        the followed row's few plants near the goal."""
         c = self.cells_m
+        if self.config is not None and c.shape[0]:
+            # no wider than the row's cells reach behind the centre (without a cell history
+            # the goal lies before the view: a wide window would extrapolate its far shape)
+            behind = y_centre_m - float(c[:, 1].min())
+            width_m = max(min(width_m, behind), min(width_m, self.config.local_min_width_m))
         if c.shape[0] < LOCAL_FIT_MIN_CELLS or np.ptp(c[:, 1]) < width_m:
             return self.coeffs
-        f = self.fitted_cells_m
         if (self.config is not None and self.config.local_fit_joint
                 and np.unique(self.fitted_rows).size >= 2):
-            # every fitted row at once (own intercepts, shared shape): the neighbours'
-            # plants average the scatter of the followed row's few plants near the goal
-            g = np.exp(-0.5 * ((f[:, 1] - y_centre_m) / width_m) ** 2)
-            local = np.column_stack([f[:, 0], f[:, 1] - self.y_ref_m, f[:, 2] * g])
-            coef, rows, per_row, lattice, _ = _joint_fit(local, self.fitted_rows,
-                                                         LOCAL_FIT_DEGREE, self.config,
-                                                         near_weight=False)
-            return _row_polynomial(coef, rows, per_row, lattice, LOCAL_FIT_DEGREE, 0)
+            return _local_joint_fit(self.fitted_cells_m, self.fitted_rows, self.all_cells_m,
+                                    y_centre_m, width_m, self.y_ref_m, self.config)
         w = c[:, 2] * np.exp(-0.5 * ((c[:, 1] - y_centre_m) / width_m) ** 2)
         return np.polyfit(c[:, 1] - self.y_ref_m, c[:, 0], LOCAL_FIT_DEGREE, w=np.sqrt(w))
 
@@ -328,7 +336,8 @@ def _joint_fit(cells: np.ndarray, k: np.ndarray, degree: int, config: FollowConf
         robust = np.where(np.abs(r) < 1.0, (1.0 - r * r) ** 2, 0.0)
     t_curv = math.inf
     if degree >= 2 and np.count_nonzero(sw) > A.shape[1]:
-        column = (2 if lattice else row_ids.size) + 1  # intercepts, y, then y²
+        # the highest shared power: y² (after the intercepts and y), or y³ (the last column)
+        column = (2 if lattice else row_ids.size) + 1 if degree == 2 else A.shape[1] - 1
         t_curv = _curvature_t(A, x, coef, sw, column)
     return coef, row_ids, per_row, lattice, t_curv
 
@@ -348,6 +357,99 @@ def _row_polynomial(coef: np.ndarray, row_ids: np.ndarray, per_row: bool, lattic
             idx += 1
         terms.append(value)
     return np.array(terms[::-1])
+
+
+def _local_design(dy: np.ndarray, k: np.ndarray, per_row: bool,
+                  row_ids: np.ndarray | None = None) -> np.ndarray:
+    """Columns of the local multi-row model around the goal: a_0, then the spacing Δ (a_k =
+    a_0 + kΔ) or, with ``row_ids``, each other row's own intercept offset; the shared dy …
+    dy^LOCAL_FIT_DEGREE, and (``per_row``) k·dy, k·dy²."""
+    if row_ids is None:
+        cols = [np.ones_like(dy), k]
+    else:
+        cols = [np.ones_like(dy)] + [(k == r).astype(np.float64) for r in row_ids if r != 0]
+    cols += [dy ** p for p in range(1, LOCAL_FIT_DEGREE + 1)]
+    if per_row:
+        cols += [k * dy, k * dy * dy]
+    return np.stack(cols, axis=1)
+
+
+def _local_model_fit(fitted: np.ndarray, rows: np.ndarray, pool: np.ndarray,
+                     row_ids: np.ndarray, width_m: float, config: FollowConfig) -> np.ndarray:
+    """The followed row's u(v) (highest power first) from an IRLS (Tukey) fit of
+    :func:`_local_design` to cells (N, 3) u, v, weight centred on the window (v = 0 at its
+    centre) with row index ``rows``, then to ``pool`` re-assigned to the nearest row of the
+    model ``local_reassign_iterations`` times."""
+    per_row = row_ids.size >= 3
+    own = None if config.local_equal_spacing else row_ids
+    u, v = fitted[:, 0], fitted[:, 1]
+    k = rows.astype(np.float64)
+    w = fitted[:, 2] * np.exp(-0.5 * (v / width_m) ** 2)
+    n_intercepts = 2 if own is None else 1 + int(np.count_nonzero(row_ids != 0))
+    coef = np.zeros(n_intercepts + LOCAL_FIT_DEGREE + (2 if per_row else 0))
+    for it in range(config.local_reassign_iterations + 1):
+        A = _local_design(v, k, per_row, own)
+        robust = np.ones_like(w)
+        for _ in range(config.robust_iterations + 1):
+            sw = np.sqrt(w * robust)
+            if np.count_nonzero(sw) <= A.shape[1]:
+                break
+            coef, *_ = np.linalg.lstsq(A * sw[:, None], u * sw, rcond=None)
+            r = (u - A @ coef) / config.robust_scale_m
+            robust = np.where(np.abs(r) < 1.0, (1.0 - r * r) ** 2, 0.0)
+        if it == config.local_reassign_iterations or pool.shape[0] <= A.shape[1]:
+            break
+        u, v = pool[:, 0], pool[:, 1]
+        pred = np.stack([_local_design(v, np.full_like(v, kk), per_row, own) @ coef
+                         for kk in row_ids.astype(np.float64)], axis=1)
+        nearest = np.argmin(np.abs(pred - u[:, None]), axis=1)
+        inside = np.abs(pred[np.arange(v.size), nearest] - u) < config.band_half_width_m
+        k = row_ids[nearest].astype(np.float64)
+        w = pool[:, 2] * np.exp(-0.5 * (v / width_m) ** 2) * inside
+    # the followed row (k = 0): u = a_0 + Σ c_p v^p, highest power first
+    return np.concatenate([coef[n_intercepts:n_intercepts + LOCAL_FIT_DEGREE][::-1], coef[:1]])
+
+
+def _local_joint_fit(fitted: np.ndarray, rows: np.ndarray, cells: np.ndarray,
+                     y_centre_m: float, width_m: float, y_ref_m: float,
+                     config: FollowConfig) -> np.ndarray:
+    """The followed row's x(y − y_ref) (highest power first) near ``y_centre_m`` from every
+    visible row: equally spaced rows whose slope and curvature may change linearly across
+    them (k·dy, k·dy²), IRLS (Tukey) with Gaussian weights of σ ``width_m``.
+
+    ``fitted`` (N, 3) x, y, weight with row index ``rows`` (N,) start the fit; every crop
+    cell of ``cells`` (M, 3) within the window is then re-assigned to the nearest row of
+    the local model (within ``band_half_width_m``), so the window's own shape, not the far
+    part's, decides which plants belong to which row. With ``local_fit_along_row`` the fit
+    is then repeated in a frame turned to the followed row's tangent at the window centre:
+    rows are equally spaced along the row's normal, not along the vehicle's x axis (on
+    concentric arcs seen at an angle the x-axis intercepts are not a lattice).
+    """
+    row_ids = np.unique(rows)
+    near = np.abs(cells[:, 1] - y_centre_m) < LOCAL_WINDOW_SIGMAS * width_m
+    pool = cells[near]
+
+    def centred(c: np.ndarray, x0: float, angle: float) -> np.ndarray:
+        # (u, v, w): u across the row (+ right), v along its tangent, about (x0, y_centre)
+        dx, dy = c[:, 0] - x0, c[:, 1] - y_centre_m
+        ca, sa = math.cos(angle), math.sin(angle)
+        return np.column_stack([dx * ca - dy * sa, dx * sa + dy * ca, c[:, 2]])
+
+    row = _local_model_fit(centred(fitted, 0.0, 0.0), rows, centred(pool, 0.0, 0.0),
+                           row_ids, width_m, config)
+    x0, angle = 0.0, 0.0
+    if config.local_fit_along_row:
+        x0, angle = float(row[-1]), math.atan(float(row[-2]))
+        row = _local_model_fit(centred(fitted, x0, angle), rows, centred(pool, x0, angle),
+                               row_ids, width_m, config)
+    # the followed row (k = 0) sampled over the window, back in the ground frame, as a
+    # polynomial in y − y_ref (within µm over ±LOCAL_POLY_SIGMAS σ, where the goal lies)
+    v = np.linspace(-LOCAL_POLY_SIGMAS * width_m, LOCAL_POLY_SIGMAS * width_m,
+                    LOCAL_POLY_SAMPLES)
+    u = np.polyval(row, v)
+    ca, sa = math.cos(angle), math.sin(angle)
+    x, y = x0 + u * ca + v * sa, y_centre_m - u * sa + v * ca
+    return np.polyfit(y - y_ref_m, x, LOCAL_POLY_DEGREE)
 
 
 def fit_followed_row(
@@ -419,11 +521,13 @@ def fit_followed_row(
         if reach >= far:
             break
         reach += config.window_growth_m
-    if degree >= 2 and t_curv < config.min_curvature_t:
-        # the rows' curvature is not distinguishable from the plants' scatter: fit lines
-        # to the same cells (a quadratic turns the scatter into ψ, e errors at the robot)
-        coef, row_ids, per_row, lattice, _ = _joint_fit(sel, k, 1, config)
-        polys = [_row_polynomial(coef, row_ids, per_row, lattice, 1, int(kk))
+    while degree >= 2 and t_curv < config.min_curvature_t:
+        # the highest shared term (the rows' curvature, or its change along them) is not
+        # distinguishable from the plants' scatter: drop it and re-fit the same cells (it
+        # would turn the scatter into ψ, e errors at the robot)
+        degree -= 1
+        coef, row_ids, per_row, lattice, t_curv = _joint_fit(sel, k, degree, config)
+        polys = [_row_polynomial(coef, row_ids, per_row, lattice, degree, int(kk))
                  for kk in k_of_peak]
     coeffs = polys[int(np.flatnonzero(k_of_peak == 0)[0])]
     d1 = float(np.polyval(np.polyder(coeffs), 0.0)) if coeffs.size > 1 else 0.0

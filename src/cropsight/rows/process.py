@@ -84,6 +84,8 @@ def _colour_and_points(frame: Frame, disparity: np.ndarray | None, config: RowsC
 def _failed(frame: Frame, state: RowsState, model, reason: str, no_crop: bool,
             started: float, extra: dict | None = None) -> RowsResult:
     track = state.tracker.update(None, None, no_crop=no_crop)
+    if track.status == TrackStatus.END_OF_ROW:
+        state.cell_history.reset()  # the next row's plants are not this row's: start afresh
     steering = math.nan
     if track.status == TrackStatus.HELD and isinstance(model, PurePursuit):
         goal_left = state.tracker.goal_left_m
