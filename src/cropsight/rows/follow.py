@@ -394,7 +394,10 @@ def _local_model_fit(fitted: np.ndarray, rows: np.ndarray, pool: np.ndarray,
             sw = np.sqrt(w * robust)
             if np.count_nonzero(sw) <= A.shape[1]:
                 break
-            coef, *_ = np.linalg.lstsq(A * sw[:, None], u * sw, rcond=None)
+            Aw = A * sw[:, None]
+            # normal equations (a few columns, centred v): an SVD of the N×p matrix costs
+            # twice the CPU (threaded BLAS) for the same solution
+            coef = np.linalg.lstsq(Aw.T @ Aw, Aw.T @ (u * sw), rcond=None)[0]
             r = (u - A @ coef) / config.robust_scale_m
             robust = np.where(np.abs(r) < 1.0, (1.0 - r * r) ** 2, 0.0)
         if it == config.local_reassign_iterations or pool.shape[0] <= A.shape[1]:
