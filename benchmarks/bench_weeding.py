@@ -121,10 +121,10 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
         print(header + "  recall   FDR  stem MAE mm")
         totals = {m: [] for m in pipes}
         tp = fp = fn = 0
-        stem_err, stem_cut = [], []
+        stem_err, stem_cut, stem_bin = [], [], []
         far = 0
         seed = EVAL_SEED
-        for lo, hi in DAT_BINS:
+        for b, (lo, hi) in enumerate(DAT_BINS):
             for weather in ("cloudy", "sunny"):
                 cell = {m: [] for m in pipes}
                 ctp = cfp = cfn = 0
@@ -155,10 +155,10 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
                         cell_err.extend(sc.stem_errors_mm)
                         far += sc.far
                         # the nearest detection touches the view's edge: cut by it
-                        edge = pipe._view_edge(r.labels.shape)
-                        cut_ids = set(np.unique(r.labels[edge]).tolist())
+                        cut_ids = {p.plant_id for p in r.plants if p.cut_by_view}
                         stem_cut.extend(sc.detections[j] in cut_ids for j in sc.nearest
                                         if j >= 0)
+                        stem_bin.extend([b] * len(sc.stem_errors_mm))
                 tp, fp, fn = tp + ctp, fp + cfp, fn + cfn
                 rec = ctp / max(ctp + cfn, 1)
                 fdr = cfp / max(ctp + cfp, 1)
@@ -172,12 +172,21 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
               + f"  {100 * tp / max(tp + fn, 1):5.1f}% {100 * fp / max(tp + fp, 1):5.1f}%"
               + f"  {np.mean(stem_err) if stem_err else float('nan'):6.1f}"
               + f"  ({len(stem_err)} plants; {far} with no crop detection within 0.1 m)")
-        err, cut = np.asarray(stem_err), np.asarray(stem_cut, bool)
+        err, cut, dat = np.asarray(stem_err), np.asarray(stem_cut, bool), np.asarray(stem_bin)
         if err.size:
-            print(f"stem MAE of plants whose detection the view cuts: "
-                  f"{np.mean(err[cut]) if cut.any() else float('nan'):.1f} mm ({int(cut.sum())}"
-                  f"), not cut: {np.mean(err[~cut]) if (~cut).any() else float('nan'):.1f} mm "
-                  f"({int((~cut).sum())})")
+            print(f"stem MAE of plants whose detection the view cuts (Plant.cut_by_view): "
+                  f"{_mean(err[cut])} mm ({int(cut.sum())}), whole: {_mean(err[~cut])} mm "
+                  f"({int((~cut).sum())}), all: {_mean(err)} mm")
+            print(f"{'stem MAE mm by DAT':<18}" + "".join(f"{lo:>5.0f}-{hi:<3.0f}"
+                                                          for lo, hi in DAT_BINS))
+            for name, sel in (("whole", ~cut), ("cut by the view", cut), ("all", cut | ~cut)):
+                print(f"  {name:<16}" + "".join(
+                    f"{_mean(err[sel & (dat == k)]):>9}" for k in range(len(DAT_BINS))))
+
+
+def _mean(values: np.ndarray) -> str:
+    """Mean of a few stem errors as text ('nan' when there are none)."""
+    return f"{np.mean(values):.1f}" if np.size(values) else "nan"
 
 
 def _majority_crop(instances: np.ndarray, n_crop: int) -> int:

@@ -113,3 +113,19 @@ def test_crop_pieces_closer_than_the_spacing_are_one_plant():
     np.testing.assert_array_equal(merge_crop_pieces(stems, area, np.zeros(6, bool), 0.2),
                                   np.arange(6))
     assert merge_crop_pieces(np.zeros((0, 3)), np.zeros(0), np.zeros(0, bool), 0.2).size == 0
+
+
+def test_plants_cut_by_the_view_are_flagged(pipeline):
+    # one crop in the middle, one whose canopy runs past the right image border
+    half_width_m = 0.75 * (CAMERA.width / 2) / CAMERA.fx
+    bed = make_bed(3, crops=((-0.05, 0.0), (half_width_m - 0.03, 0.0)), n_weeds=0)
+    res = pipeline.process(Frame(0.0, CAMERA, color=bed.rgb, depth=bed.depth))
+    assert res.ok, res.reason
+    whole, cut = _crop_plants(res, bed)
+    assert not whole.cut_by_view and cut.cut_by_view
+    assert [p["cut_by_view"] for p in res.to_dict()["plants"]] == [
+        p.cut_by_view for p in res.plants]
+    # the flag is the plant's pixels on the view's edge band
+    edge = pipeline._view_edge(res.labels.shape)
+    assert {p.plant_id for p in res.plants if p.cut_by_view} == (
+        set(np.unique(res.labels[edge]).tolist()) - {0})

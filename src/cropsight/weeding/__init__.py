@@ -57,6 +57,8 @@ from cropsight.weeding.stems import (
     irls_centre,
     segment_weights,
     stems_to_ground,
+    truncated_crown_stems,
+    view_distance,
 )
 from cropsight.weeding.training import (
     DAT_BINS,
@@ -91,7 +93,8 @@ __all__ = [
     "draw_weeding_overlay", "DAT_BINS", "scene_colour_model", "scene_training_set",
     "VeinBranches", "ridge_strength", "vein_branches", "PrimaryVeins", "primary_veins",
     "leaf_axes",
-    "footprint_stems", "canopy_top_stems", "regroup_at_crowns", "PlantingPriorConfig",
+    "footprint_stems", "canopy_top_stems", "truncated_crown_stems", "view_distance",
+    "regroup_at_crowns", "PlantingPriorConfig",
     "CropRows", "fit_crop_rows", "DEFAULT_CROPS", "default_classifier",
     "save_classifier",
     "train_default_classifier", "plant_matrix", "labelled_training_set", "plant_label_image",

@@ -211,6 +211,9 @@ class WeedingPipeline:
         np.maximum.at(hmax_all, plant_ids, plant_h)  # heights ≥ 0; no sort needed
         hmax = hmax_all[1:].astype(float)
         p_ground = stems_to_ground(stems_px, camera, ground)
+        touches = np.zeros(k + 1, bool)  # plants with pixels on the view's edge band
+        touches[np.unique(lab[self._view_edge(lab.shape)])] = True
+        cut_by_view = touches[1:]
         if cfg.extraction.stem_from in ("footprint", "canopy_top"):
             if cfg.extraction.stem_from == "footprint":
                 foot_g, foot_px = footprint_stems(lab, cloud.xyz, cloud.valid, k, ground, camera)
@@ -226,11 +229,10 @@ class WeedingPipeline:
             # a plant cut by the edge of the view has a footprint centroid pulled inward;
             # its image centroid (whose parallax points outward) is the better estimate,
             # unless the crown fit took the cut into account
-            cut = np.zeros(k + 1, bool)
+            use = ~refined & np.isfinite(foot_px).all(axis=1)
             if not (cfg.extraction.stem_from == "canopy_top"
                     and cfg.extraction.stem_view_truncation):
-                cut[np.unique(lab[self._view_edge(lab.shape)])] = True
-            use = ~refined & ~cut[1:] & np.isfinite(foot_px).all(axis=1)
+                use &= ~cut_by_view
             stems_px = np.where(use[:, None], foot_px, stems_px)
             p_ground = np.where(use[:, None], foot_g, p_ground)
         p_tool = ground_to_tool(p_ground, cfg.tool)
@@ -265,7 +267,7 @@ class WeedingPipeline:
                 canopy_height_m=float(hmax[i]), canopy_radius_m=float(radius[i]),
                 area_m2=float(area_px[i] * pixel_m * pixel_m), leaf_count=int(leaf_counts[i]),
                 refined=bool(refined[i]), from_wavelet=bool(ext.from_wavelet[origin[i]]),
-                area_px=int(area_px[i]),
+                area_px=int(area_px[i]), cut_by_view=bool(cut_by_view[i]),
             ))
         return out, features, lab
 

@@ -32,6 +32,10 @@ class Plant:
     refined: bool  # stem moved by the vein IRLS (003_ §3.5)
     from_wavelet: bool  # stem from a Mexican-hat peak (else a component centroid)
     area_px: int
+    #: the plant's pixels reach the edge of the view (image border or usable-area circle,
+    #: within ``ExtractionConfig.view_edge_px``): part of it is unseen, so its stem is less
+    #: sure; a tracker can prefer the frame where the plant is whole
+    cut_by_view: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -43,6 +47,7 @@ class Plant:
             "canopy_height_m": self.canopy_height_m, "canopy_radius_m": self.canopy_radius_m,
             "area_m2": self.area_m2, "leaf_count": self.leaf_count, "refined": self.refined,
             "from_wavelet": self.from_wavelet, "area_px": self.area_px,
+            "cut_by_view": self.cut_by_view,
         }
 
 
