@@ -129,3 +129,31 @@ def test_plants_cut_by_the_view_are_flagged(pipeline):
     edge = pipeline._view_edge(res.labels.shape)
     assert {p.plant_id for p in res.plants if p.cut_by_view} == (
         set(np.unique(res.labels[edge]).tolist()) - {0})
+
+
+def test_crops_touch_when_one_component_holds_two_plants_a_spacing_apart():
+    from cropsight.weeding.pipeline import crops_touch
+
+    # plants 1, 2 share component 1 (stems 0.3 m apart), plant 3 is alone in component 2
+    labels = np.zeros((4, 9), np.int32)
+    labels[:, 0:3], labels[:, 3:6], labels[:, 7:9] = 1, 2, 3
+    comp = np.where(labels > 0, np.where(labels == 3, 2, 1), 0).astype(np.int32)
+    stems = np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.6, 0.0, 0.0]])
+    crop = np.array([True, True, True])
+    assert crops_touch(labels, comp, crop, stems, 0.2)
+    # pieces of one crop (closer than the spacing), or a weed beside a crop: not touching
+    assert not crops_touch(labels, comp, crop, stems, 0.35)
+    assert not crops_touch(labels, comp, np.array([True, False, True]), stems, 0.2)
+    stems_nan = stems.copy()
+    stems_nan[1] = np.nan
+    assert not crops_touch(labels, comp, crop, stems_nan, 0.2)
+    # apart in two components, however far: not touching
+    assert not crops_touch(labels, np.where(labels == 1, 3, comp), crop, stems, 0.2)
+    assert not crops_touch(np.zeros((4, 9), np.int32), np.zeros((4, 9), np.int32),
+                           np.zeros(0, bool), np.zeros((0, 3)), 0.2)
+    with pytest.raises(InputError, match="match"):
+        crops_touch(labels[:2], comp, crop, stems, 0.2)
+    with pytest.raises(InputError, match="plant 3"):
+        crops_touch(labels, comp, crop[:2], stems[:2], 0.2)
+    with pytest.raises(InputError, match="stems"):
+        crops_touch(labels, comp, crop, stems[:2], 0.2)

@@ -232,7 +232,11 @@ class ExtractionConfig(StageConfig):
         description="the pixels of the plants called crop are regrouped around crowns "
         "(smoothed-height maxima at least crop_spacing_m apart), one plant per crown: the "
         "pieces of a crop whose leaves part at thin petioles join, touching crops part "
-        "(instead of joining pieces closer than crop_spacing_m); needs crop_spacing_m and a "
+        "(instead of joining pieces closer than crop_spacing_m); only in frames where crops "
+        "touch (one vegetation component holds two crop plants at least crop_spacing_m "
+        "apart, pipeline.crops_touch), else the pieces join by crop_spacing_m (20 synthetic "
+        "beds per crop, shipped classifier: regrouping every frame / only where crops touch "
+        "broccoli 15.8 / 15.3 mm, lettuce 8.3 / 6.8 mm); needs crop_spacing_m and a "
         "classifier",
     )
     crown_iterations: int = Field(

@@ -30,7 +30,7 @@ from cropsight.weeding.stems import (
     view_distance,
 )
 
-__all__ = ["WeedingPipeline", "process_weeding", "merge_crop_pieces"]
+__all__ = ["WeedingPipeline", "process_weeding", "merge_crop_pieces", "crops_touch"]
 
 _M_TO_MM = 1000.0
 
@@ -179,7 +179,10 @@ class WeedingPipeline:
             prob = self.classifier.predict_proba(features)
             spacing = cfg.extraction.crop_spacing_m
             crop = prob > cfg.classifier.crop_threshold
-            if spacing is not None and cfg.extraction.crown_regroup:
+            # crowns regroup only crops that touch; apart, pieces join by planting distance
+            if spacing is not None and cfg.extraction.crown_regroup and crops_touch(
+                    lab, ext.components, crop, stems_to_ground(stems_px, camera, ground),
+                    spacing):
                 lab, source, n_crowns = regroup_at_crowns(lab, hmap, crop, pixel_m, spacing,
                                                           cfg.extraction)
                 crowns = np.arange(source.size) < n_crowns
@@ -270,6 +273,39 @@ class WeedingPipeline:
                 area_px=int(area_px[i]), cut_by_view=bool(cut_by_view[i]),
             ))
         return out, features, lab
+
+
+def crops_touch(labels: np.ndarray, components: np.ndarray, is_crop: np.ndarray,
+                stems_ground_m: np.ndarray, spacing_m: float) -> bool:
+    """Whether two crops touch: one vegetation component holds two crop plants whose stems
+    lie at least ``spacing_m`` apart on the ground (two plants, not two pieces of one).
+
+    Args:
+        labels: (H, W) int32 plant k + 1 (0 = none), K plants, each inside one component;
+        components: (H, W) int32 connected vegetation components; is_crop: (K,) bool;
+        stems_ground_m: (K, 3) ground frame, m (NaN = no stem); spacing_m: the crop's
+        planting distance, m.
+    """
+    if labels.shape != components.shape:
+        raise InputError(f"labels {labels.shape} and components {components.shape} must "
+                         "match")
+    is_crop = np.asarray(is_crop, bool)
+    k = is_crop.size
+    stems_g = np.asarray(stems_ground_m, np.float64)
+    if stems_g.ndim != 2 or stems_g.shape[0] != k or stems_g.shape[1] < 2:
+        raise InputError(f"stems must be (K, 2 or 3) ground m for K = {k} plants, got "
+                         f"{stems_g.shape}")
+    if labels.size and int(labels.max()) > k:
+        raise InputError(f"labels hold plant {int(labels.max())} but is_crop has {k}")
+    plant_comp = np.zeros(k + 1, np.int64)
+    on = labels > 0
+    plant_comp[labels[on]] = components[on]
+    idx = np.flatnonzero(is_crop & np.isfinite(stems_g[:, :2]).all(axis=1))
+    if idx.size < 2:
+        return False
+    c = plant_comp[idx + 1]
+    d = np.hypot(*(stems_g[idx, None, :2] - stems_g[None, idx, :2]).transpose(2, 0, 1))
+    return bool(np.any((c[:, None] == c[None, :]) & (d >= spacing_m)))
 
 
 def merge_crop_pieces(stems_ground_m: np.ndarray, area_px: np.ndarray, is_crop: np.ndarray,
