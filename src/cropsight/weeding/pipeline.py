@@ -180,6 +180,9 @@ class WeedingPipeline:
             spacing = cfg.extraction.crop_spacing_m
             crop = prob > cfg.classifier.crop_threshold
             # crowns regroup only crops that touch; apart, pieces join by planting distance
+            # (regrouping separate young plants let a short one fail the crown height-share
+            # test and its pixels, within crown_reach_m, join its neighbour's crown: lettuce
+            # bed 50002, two stems 123 px apart became one plant between them)
             if spacing is not None and cfg.extraction.crown_regroup and crops_touch(
                     lab, ext.components, crop, stems_to_ground(stems_px, camera, ground),
                     spacing):
