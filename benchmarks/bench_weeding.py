@@ -26,8 +26,14 @@
    the view cuts), wavelet peak at the canopy scale; per growth bin, plants cut by the
    view apart. --stem-truncation off: the image centroid for crowns the view cuts.
 
+1c. What limits the stems (limits): the view-truncated crown stem with each crop's true
+   visible pixels as its plant (no segmentation, classification or grouping error), plants
+   whole / cut by the view, and the cut ones by where their crown apex (the stem raised by
+   0.9 x the plant height) falls: more than a quarter canopy radius inside the view, within
+   a quarter radius of its edge, or beyond.
+
 Run: python benchmarks/bench_weeding.py [--scenes-per-cell N]
-     [--skip synth,stems,cwfid,peese,speed]
+     [--skip synth,stems,limits,cwfid,peese,speed]
 """
 
 from __future__ import annotations
@@ -279,6 +285,87 @@ def stem_estimators(scenes_per_cell: int, crops: list[str]) -> None:
                   + f"  ({len(inner)} / {len(cut)} plants)")
 
 
+# --- 1c. what limits the stems --------------------------------------------------------------
+#: crown apex: the stem raised by this share of the plant height; "in view" / "beyond": more
+#: than this share of the canopy radius inside / outside the view's edge
+APEX_HEIGHT_SHARE = 0.9
+APEX_MARGIN_RADII = 0.25
+
+
+def stem_limits(scenes_per_cell: int, crops: list[str]) -> None:
+    """Stem error (mm, on the fitted plane) of the default view-truncated crown stem when
+    each crop's true visible pixels are its plant, by growth bin, whole / cut by the view,
+    and the cut ones by where the crown apex lies relative to the view's edge."""
+    from cropsight.synth.weeding import CROP_SHAPE, WeedingSceneConfig, render_weeding
+    from cropsight.weeding import preprocess_depth, segment_vegetation
+
+    for crop in crops:
+        pipe = WeedingPipeline(WeedingConfig(default_crop=crop),
+                               colour_model=scene_colour_model(COLOUR_SCENES, crop, COLOUR_SEED))
+        cfg = pipe.config.extraction
+        errs: dict[tuple[int, bool], list[float]] = {}
+        apex: dict[str, list[float]] = {}
+        seed = EVAL_SEED
+        for b, (lo, hi) in enumerate(DAT_BINS):
+            for weather in ("cloudy", "sunny"):
+                for _ in range(scenes_per_cell):
+                    dat = float(np.random.default_rng(seed).uniform(lo, hi))
+                    s = render_weeding(WeedingSceneConfig(
+                        crop=crop, days_after_transplanting=dat, weather=weather), seed=seed)
+                    seed += 1
+                    fr, tr = s.render.to_frame(), s.truth
+                    cloud = preprocess_depth(fr.depth, fr.camera, fr.color, pipe.config.preprocess)
+                    seg = segment_vegetation(cloud, pipe.colour_model, pipe.config.segmentation)
+                    if seg.ground is None or not seg.ground.ok:
+                        continue
+                    g, cam = seg.ground, fr.camera
+                    n_crop = len(tr.plant_heights_m)
+                    inst = tr.plant_instances
+                    lab = np.where((inst >= 1) & (inst <= n_crop), inst, 0).astype(np.int32)
+                    in_view = np.isfinite(tr.stem_pixels).all(axis=1)
+                    truth = stems_to_ground(np.nan_to_num(tr.stem_pixels), cam, g)[:, :2]
+                    est, _ = truncated_crown_stems(
+                        lab, cloud.xyz, cloud.valid, n_crop, g, cam, cfg.stem_top_share,
+                        *pipe._view_distance(lab.shape), cfg.stem_truncation_reach_sigmas)
+                    edge = pipe._view_edge(lab.shape)
+                    T_camera_ground = np.linalg.inv(g.T_ground_camera)
+                    pixel_m = g.camera_height_m / cam.fx
+                    for j in range(n_crop):
+                        m = lab == j + 1
+                        if not in_view[j] or m.sum() * pixel_m**2 < cfg.min_component_area_m2:
+                            continue
+                        e = 1e3 * float(np.hypot(*(est[j, :2] - truth[j])))
+                        cut = bool((m & edge).any())
+                        errs.setdefault((b, cut), []).append(e)
+                        if not cut:
+                            continue
+                        h = float(tr.plant_heights_m[j])
+                        p = T_camera_ground @ np.array([*truth[j], APEX_HEIGHT_SHARE * h, 1.0])
+                        u = cam.fx * p[0] / p[2] + cam.cx
+                        v = cam.fy * p[1] / p[2] + cam.cy
+                        inside_m = min(u, v, cam.width - 1 - u, cam.height - 1 - v) * (
+                            p[2] / cam.fx)
+                        reach = APEX_MARGIN_RADII * CROP_SHAPE[crop]["radius_per_height"] * h
+                        where = ("in view" if inside_m > reach else
+                                 "at the edge" if inside_m > -reach else "beyond the edge")
+                        apex.setdefault(where, []).append(e)
+        print(f"\n[{crop}] stem error (mm) of the view-truncated crown on the true crop "
+              "pixels (no segmentation / grouping error), per DAT bin")
+        print(f"{'plants':<28}" + "".join(f"{lo:>4.0f}-{hi:<3.0f}" for lo, hi in DAT_BINS)
+              + "      all")
+        for name, cut in (("whole", False), ("cut by the view", True)):
+            row = [_mean(np.asarray(errs.get((b, cut), []))) for b in range(len(DAT_BINS))]
+            pooled = sum((errs.get((b, cut), []) for b in range(len(DAT_BINS))), [])
+            print(f"{name:<28}" + "".join(f"{v:>8}" for v in row)
+                  + f" {_mean(np.asarray(pooled)):>8}  ({len(pooled)} plants)")
+        pooled = sum(errs.values(), [])
+        print(f"{'all':<28}" + " " * 8 * len(DAT_BINS) + f" {_mean(np.asarray(pooled)):>8}"
+              f"  ({len(pooled)} plants)")
+        for where in ("in view", "at the edge", "beyond the edge"):
+            v = np.asarray(apex.get(where, []))
+            print(f"  cut, crown apex {where:<16} {_mean(v):>6} mm ({v.size} plants)")
+
+
 # --- 2. CWFID -----------------------------------------------------------------------------
 def cwfid(folds: int) -> None:
     root = DATA / "cwfid-train"
@@ -472,6 +559,8 @@ def main() -> None:
         peese(a.out, a.docs)
     if "stems" not in skip:
         stem_estimators(a.scenes_per_cell, a.crops.split(","))
+    if "limits" not in skip:
+        stem_limits(a.scenes_per_cell, a.crops.split(","))
     if "synth" not in skip:
         synthetic(a.scenes_per_cell, a.train_scenes, a.crops.split(","), a.default_model,
                   a.stem_from, None if a.crown_regroup is None else a.crown_regroup == "on",
