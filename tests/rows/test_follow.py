@@ -215,6 +215,37 @@ def test_cell_history_carries_cells_by_the_known_motion():
     assert out[0, 2] == pytest.approx(0.15)
 
 
+@pytest.mark.parametrize("yaw_deg", [10.0, -25.0])
+def test_cell_history_turns_the_pose_by_the_camera_mount_yaw(yaw_deg):
+    # the camera is turned yaw_deg right on the vehicle, 0.4 m behind the vehicle's
+    # reference point along the camera's axis; the vehicle drives 1 m straight along +y
+    # (world) and turns 20° right: a plant at world (0.3, 2.0) must land where the camera
+    # sees it in the second frame
+    a = math.radians(yaw_deg)
+    x_ref, y_ref = 0.0, 0.4
+    R_vg = np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]])
+    plant = np.array([0.3, 2.0])
+
+    def seen_from(pose):
+        R_wv, t_wv = pose[:2, :2], pose[:2, 3]
+        foot = t_wv - R_wv @ R_vg @ np.array([x_ref, y_ref])
+        return (R_wv @ R_vg).T @ (plant - foot)
+
+    poses = [_pose(0.0, 0.0, 0.0), _pose(0.0, 1.0, 20.0)]
+    cfg = FollowConfig(history_frames=3, camera_yaw_on_vehicle_deg=yaw_deg,
+                       window_half_width_m=2.0)
+    hist = GroundCellHistory(cfg)
+    hist.merge(np.array([[*seen_from(poses[0]), 0.2]]), poses[0], x_ref, y_ref)
+    out = hist.merge(np.zeros((0, 3)), poses[1], x_ref, y_ref)
+    assert out.shape == (1, 3)
+    assert out[0, :2] == pytest.approx(seen_from(poses[1]), abs=0.011)
+    # carried with the vehicle's heading instead, the cell moves sideways by ~sin(yaw) × 1 m
+    plain = GroundCellHistory(cfg.replace(camera_yaw_on_vehicle_deg=0.0))
+    plain.merge(np.array([[*seen_from(poses[0]), 0.2]]), poses[0], x_ref, y_ref)
+    wrong = plain.merge(np.zeros((0, 3)), poses[1], x_ref, y_ref)
+    assert np.hypot(*(wrong[0, :2] - seen_from(poses[1]))) > 0.1
+
+
 def test_cell_history_follows_the_camera_foot_when_the_vehicle_rolls():
     # a camera 1.0 m above the robot centre: a 3° roll moves its foot 5.2 cm to the right,
     # so a plant 0.10 m right of the first foot is 0.048 m right of the rolled one

@@ -243,6 +243,12 @@ class FollowConfig(StageConfig):
         "rows in view); 40 with history_behind_m 1.5 and the local re-fit along the row: "
         "S 1.20° / O 1.35°, count",
     )
+    camera_yaw_on_vehicle_deg: float = Field(
+        0.0, ge=-90, le=90, description="the camera's yaw on the vehicle, + turned right of "
+        "the vehicle's forward axis (the mount; frames' poses are T_world_vehicle, the "
+        "ground frame's y is the camera's level forward axis): the cell history carries "
+        "cells with the pose turned by it, deg",
+    )
     history_behind_m: float = Field(
         1.5, ge=0, description="carried-over cells are kept down to this distance behind "
         "the camera foot, m",

@@ -215,12 +215,22 @@ class GroundCellHistory:
         The ground frame's origin is the camera foot: the camera sits ``camera_height_m``
         above the vehicle reference point's offset (−x_ref, −y_ref), so when the vehicle
         pitches or rolls the foot moves by about height × angle (1 m × 3° = 5 cm), which
-        the full 3-D pose gives; the heading is the pose's planar one.
+        the full 3-D pose gives; the heading is the pose's planar one turned by
+        ``camera_yaw_on_vehicle_deg`` (the ground frame follows the camera's heading, the
+        pose the vehicle's: carried with the vehicle's, a camera yawed δ on it would move
+        the cells sideways by sin δ × the distance driven, 3° over 3 m: 16 cm).
         """
         cfg = self.config
         cells = np.asarray(cells, dtype=np.float64).reshape(-1, 3)
-        R, _ = _planar(T_world_vehicle)  # p_world = R p_ground + foot
-        camera_in_vehicle = np.array([-x_ref_m, -y_ref_m, camera_height_m, 1.0])
+        R_world_vehicle, _ = _planar(T_world_vehicle)
+        # the ground frame's y is the camera's level forward axis, turned by the mount yaw
+        # from the vehicle's (columns: its right and forward axes in vehicle coordinates)
+        yaw = deg_to_rad(cfg.camera_yaw_on_vehicle_deg)
+        R_vehicle_ground = np.array([[math.cos(yaw), math.sin(yaw)],
+                                     [-math.sin(yaw), math.cos(yaw)]])
+        R = R_world_vehicle @ R_vehicle_ground  # p_world = R p_ground + foot
+        foot = -R_vehicle_ground @ np.array([x_ref_m, y_ref_m])  # in vehicle coordinates
+        camera_in_vehicle = np.array([foot[0], foot[1], camera_height_m, 1.0])
         t = (np.asarray(T_world_vehicle, np.float64) @ camera_in_vehicle)[:2]
         world = cells[:, :2] @ R.T + t
         past = [f for f in self.frames[-cfg.history_frames:]] if cfg.history_frames else []
