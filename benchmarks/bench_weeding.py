@@ -84,11 +84,28 @@ COLOUR_SCENES = 3
 
 
 # --- 1. synthetic beds ------------------------------------------------------------------
+WEATHERS = ("cloudy", "sunny")
+
+
+def evaluation_beds(crop: str, dat_bin: int, weather: str, count: int) -> list:
+    """The fixed evaluation beds of one cell (DAT bin index into DAT_BINS, weather): seeds
+    EVAL_SEED + ((2 · bin + weather index) · count) + i, the DAT drawn from each seed."""
+    from cropsight.synth.weeding import WeedingSceneConfig, render_weeding
+
+    lo, hi = DAT_BINS[dat_bin]
+    first = EVAL_SEED + (len(WEATHERS) * dat_bin + WEATHERS.index(weather)) * count
+    beds = []
+    for seed in range(first, first + count):
+        dat = float(np.random.default_rng(seed).uniform(lo, hi))
+        beds.append(render_weeding(WeedingSceneConfig(
+            crop=crop, days_after_transplanting=dat, weather=weather), seed=seed))
+    return beds
+
+
 def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
               default_model: bool = False, stem_from: str | None = None,
               split: bool | None = None, rows: bool = False,
               spacing: float | None = None, truncation: bool | None = None) -> None:
-    from cropsight.synth.weeding import WeedingSceneConfig, render_weeding
 
     for crop in crops:
         t0 = time.perf_counter()
@@ -129,17 +146,12 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
         tp = fp = fn = 0
         stem_err, stem_cut, stem_bin = [], [], []
         far = 0
-        seed = EVAL_SEED
         for b, (lo, hi) in enumerate(DAT_BINS):
-            for weather in ("cloudy", "sunny"):
+            for weather in WEATHERS:
                 cell = {m: [] for m in pipes}
                 ctp = cfp = cfn = 0
                 cell_err = []
-                for _ in range(scenes_per_cell):
-                    dat = float(np.random.default_rng(seed).uniform(lo, hi))
-                    s = render_weeding(WeedingSceneConfig(
-                        crop=crop, days_after_transplanting=dat, weather=weather), seed=seed)
-                    seed += 1
+                for s in evaluation_beds(crop, b, weather, scenes_per_cell):
                     frame = s.render.to_frame()
                     tr = s.truth
                     n_crop = len(tr.plant_heights_m)
@@ -208,21 +220,15 @@ STEM_ESTIMATORS = ("image centroid", "footprint", "height-weighted", "crown top 
 def stem_estimators(scenes_per_cell: int, crops: list[str]) -> None:
     """Stem error (mm, on the fitted plane) of each estimator on the crops the pipeline
     (shipped classifier) found, per growth bin; plants cut by the view apart."""
-    from cropsight.synth.weeding import WeedingSceneConfig, render_weeding
     from cropsight.weeding import above_ground_map, preprocess_depth, segment_vegetation
 
     for crop in crops:
         pipe = WeedingPipeline(WeedingConfig(default_crop=crop),
                                colour_model=scene_colour_model(COLOUR_SCENES, crop, COLOUR_SEED))
         errs: dict[tuple[str, int, bool], list[float]] = {}
-        seed = EVAL_SEED
-        for b, (lo, hi) in enumerate(DAT_BINS):
-            for weather in ("cloudy", "sunny"):
-                for _ in range(scenes_per_cell):
-                    dat = float(np.random.default_rng(seed).uniform(lo, hi))
-                    s = render_weeding(WeedingSceneConfig(
-                        crop=crop, days_after_transplanting=dat, weather=weather), seed=seed)
-                    seed += 1
+        for b in range(len(DAT_BINS)):
+            for weather in WEATHERS:
+                for s in evaluation_beds(crop, b, weather, scenes_per_cell):
                     fr, tr = s.render.to_frame(), s.truth
                     r = pipe.process(fr)
                     cloud = preprocess_depth(fr.depth, fr.camera, fr.color, pipe.config.preprocess)
@@ -296,7 +302,7 @@ def stem_limits(scenes_per_cell: int, crops: list[str]) -> None:
     """Stem error (mm, on the fitted plane) of the default view-truncated crown stem when
     each crop's true visible pixels are its plant, by growth bin, whole / cut by the view,
     and the cut ones by where the crown apex lies relative to the view's edge."""
-    from cropsight.synth.weeding import CROP_SHAPE, WeedingSceneConfig, render_weeding
+    from cropsight.synth.weeding import CROP_SHAPE
     from cropsight.weeding import preprocess_depth, segment_vegetation
 
     for crop in crops:
@@ -305,14 +311,9 @@ def stem_limits(scenes_per_cell: int, crops: list[str]) -> None:
         cfg = pipe.config.extraction
         errs: dict[tuple[int, bool], list[float]] = {}
         apex: dict[str, list[float]] = {}
-        seed = EVAL_SEED
-        for b, (lo, hi) in enumerate(DAT_BINS):
-            for weather in ("cloudy", "sunny"):
-                for _ in range(scenes_per_cell):
-                    dat = float(np.random.default_rng(seed).uniform(lo, hi))
-                    s = render_weeding(WeedingSceneConfig(
-                        crop=crop, days_after_transplanting=dat, weather=weather), seed=seed)
-                    seed += 1
+        for b in range(len(DAT_BINS)):
+            for weather in WEATHERS:
+                for s in evaluation_beds(crop, b, weather, scenes_per_cell):
                     fr, tr = s.render.to_frame(), s.truth
                     cloud = preprocess_depth(fr.depth, fr.camera, fr.color, pipe.config.preprocess)
                     seg = segment_vegetation(cloud, pipe.colour_model, pipe.config.segmentation)
