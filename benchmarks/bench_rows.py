@@ -1,5 +1,10 @@
 """Speed of the whole rows step on a 640×480 synthetic stereo frame with dense disparity
-given, against a naive per-row Python implementation of 002_'s navigation (O, A, B)."""
+given, against a naive per-row Python implementation of 002_'s navigation (O, A, B); ψ, e
+errors in the open loop (12 fixed frames and their mirrored held-out half), on the demo's
+rows recording, and CRBD's CRDA.
+
+    python benchmarks/bench_rows.py [crbd | openloop | demo]   (none: everything)
+"""
 
 from __future__ import annotations
 
@@ -22,26 +27,62 @@ OPEN_LOOP_POSES = [
 ]
 
 
-def open_loop() -> None:
-    """ψ and e errors on 12 fixed 640×480 synthetic frames, exact and SGBM disparity."""
+#: the held-out half: the same poses mirrored (yaw and x negated), seeds 300 + i
+HELD_OUT_POSES = [(path, -yaw, -x) for path, yaw, x in OPEN_LOOP_POSES]
+
+
+def open_loop(poses=OPEN_LOOP_POSES, first_seed: int = 100, label: str = "open loop",
+              per_frame: bool = True) -> None:
+    """ψ and e errors on fixed 640×480 synthetic frames, exact and SGBM disparity, per frame
+    (signed: measured − true) and their means."""
     from cropsight.depth import match_stereo
 
     errors = {"exact": ([], []), "sgbm": ([], [])}
-    for i, (path, yaw, x) in enumerate(OPEN_LOOP_POSES):
+    for i, (path, yaw, x) in enumerate(poses):
         cfg = RowsSceneConfig(path=path, camera_yaw_deg=yaw, camera_x_m=x, field_far_m=6.0)
-        sample = render_rows(cfg, seed=100 + i)
+        sample = render_rows(cfg, seed=first_seed + i)
         frame = sample.render.to_frame()
+        line = []
         for name in errors:
             disparity = (sample.render.disparity.astype(np.float32) if name == "exact" else
                          match_stereo(frame.left, frame.right, "fast", frame.camera).disparity)
             r = process(frame, disparity=disparity)
-            errors[name][0].append(abs(r.psi_deg + sample.truth.navigation_angle_deg))
-            errors[name][1].append(abs(r.e_m - sample.truth.lateral_offset_m))
+            d_psi = r.psi_deg + sample.truth.navigation_angle_deg
+            d_e = r.e_m - sample.truth.lateral_offset_m
+            errors[name][0].append(abs(d_psi))
+            errors[name][1].append(abs(d_e))
+            line.append(f"{name} psi {d_psi:+6.2f} deg e {100 * d_e:+6.2f} cm")
+        if per_frame:
+            print(f"  {label} frame {i:2d} ({path:8s} yaw {yaw:+4.1f} deg, x {x:+5.2f} m, seed "
+                  f"{first_seed + i}): " + ", ".join(line))
     for name, (psi, e) in errors.items():
-        print(f"open loop, 12 frames 640x480, {name} disparity: psi error mean "
+        print(f"{label}, {len(poses)} frames 640x480, {name} disparity: psi error mean "
               f"{np.nanmean(psi):.2f} deg (max {np.nanmax(psi):.2f}), e error mean "
               f"{100 * np.nanmean(e):.2f} cm (max {100 * np.nanmax(e):.2f}) "
               f"(targets 1.5 deg, 2 cm)")
+
+
+def demo_scene(frames: int = 4) -> None:
+    """ψ and e of ``cropsight demo``'s rows recording (straight rows, seed 7, 480×360, a
+    vehicle driving with attitude jitter), exact disparity: each frame alone (no pose) and
+    the run with the cell history (poses), against the truth of each frame."""
+    import dataclasses
+
+    from cropsight.rows import RowsState
+    from cropsight.synth.demo import DEMO_SEED, DEMO_WIDTH_PX
+    from cropsight.synth.export import synth_frames
+
+    cfg = RowsSceneConfig(width_px=DEMO_WIDTH_PX, height_px=DEMO_WIDTH_PX * 3 // 4)
+    state = RowsState.for_config(RowsConfig())
+    for k, item in enumerate(synth_frames("rows", frames=frames, seed=DEMO_SEED, config=cfg)):
+        disparity = item.disparity.astype(np.float32)
+        alone = process(dataclasses.replace(item.frame, pose=None), disparity=disparity)
+        carried = process(item.frame, state, disparity=disparity)
+        psi_true = -float(item.truth["navigation_angle_deg"])
+        e_true = float(item.truth["lateral_offset_m"])
+        print(f"  demo rows frame {k}: true psi {psi_true:+.2f} deg e {100 * e_true:+.2f} cm; "
+              f"alone psi {alone.psi_deg:+.2f} e {100 * alone.e_m:+.2f}; with history psi "
+              f"{carried.psi_deg:+.2f} e {100 * carried.e_m:+.2f}")
 
 
 def naive_navigation(rgb: np.ndarray, disparity: np.ndarray) -> tuple[float, float]:
@@ -142,11 +183,19 @@ def main() -> None:
           f"{REPEATS} warm runs), naive {naive * 1000:.1f} ms, ratio {naive / ours:.1f}x "
           f"(load average {_load_average()}; target 40 ms)")
     open_loop()
+    open_loop(HELD_OUT_POSES, 300, "held-out open loop (mirrored poses)")
+    demo_scene()
     crbd()
 
 
+SECTIONS = {"crbd": crbd, "demo": demo_scene,
+            "openloop": lambda: (open_loop(), open_loop(HELD_OUT_POSES, 300,
+                                                        "held-out open loop (mirrored poses)"))}
+
 if __name__ == "__main__":
-    if sys.argv[1:] == ["crbd"]:
-        crbd()
+    if len(sys.argv) == 2 and sys.argv[1] in SECTIONS:
+        SECTIONS[sys.argv[1]]()
+    elif sys.argv[1:]:
+        sys.exit(f"usage: bench_rows.py [{' | '.join(SECTIONS)}] (none: everything)")
     else:
         main()

@@ -193,11 +193,24 @@ class FollowConfig(StageConfig):
     )
     min_curvature_t: float = Field(
         15.0, ge=0, description="the shared y² term is kept only when |coefficient| / its "
-        "standard error reaches this (else the rows are fitted as lines); high because "
-        "cells of one plant are not independent. Measured on bench_rows' 12 open-loop "
-        "frames: straight rows reach |t| 11 (their quadratic's ψ error up to 2.2°, a line's "
-        "≤ 0.3°), S and O rows (R 4 m) 66–100; a curve gentler than R ≈ 25 m may be "
-        "fitted as a line, ratio",
+        "standard error reaches this (else the rows are fitted as lines); the standard error "
+        "is cluster-robust over curvature_cluster_m blocks (cells of one plant are not "
+        "independent). Straight rows reach a cluster-robust |t| of 10 from systematic "
+        "effects, not scatter (bench_rows' 4 straight open-loop frames and their 4 mirrored "
+        "held-out ones, exact and SGBM: max 10.3; their quadratic's ψ error up to 2.8°, a "
+        "line's ≤ 0.6°), the S and O rows of those sets 38–95; gentle O rows (R 16–80 m, 16 "
+        "frames) 4–43, where a line costs ~3° at R 40 m. Measured before -> after (i.i.d. "
+        "cells, 15 -> cluster-robust, 15): the demo recording's first frame (straight rows, "
+        "seed 7, 480x360) |t| 20.3 -> 13.5, ψ −7.0° -> −1.9° (true −2.9°), e −1.7 -> 4.2 "
+        "cm (true 9.4); bench_rows' open loop and held-out half unchanged; the gentle O rows "
+        "ψ / e error 2.34° / 4.57 cm -> 2.36° / 4.53 (exact), 2.09° / 4.56 -> 2.26° / 4.66 "
+        "(SGBM); with 20 instead: 2.62° / 4.62, 2.79° / 5.43, ratio",
+    )
+    curvature_cluster_m: float = Field(
+        0.25, ge=0, description="the curvature test's standard error treats the cells of "
+        "each row in blocks of this length along y as one sample (about a plant: the "
+        "synthetic rows' plant spacing 0.25 m; 0.5 and 1.0 m give the same split: straight "
+        "≤ 11.1, curved ≥ 36.2); 0: every cell independent (|t| 1.2–1.6× higher there), m",
     )
     equal_spacing: bool = Field(
         True, description="row intercepts a_k = a_0 + kΔ (equally spaced rows, Δ fitted), so "

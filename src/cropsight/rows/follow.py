@@ -15,7 +15,10 @@ right, y forward, z up, origin below the camera):
 3. the followed row is the histogram peak nearest the robot (it straddles the row);
 4. its centre line x(y) is a polynomial fitted to the cells within ``band_half_width_m``
    of it by iteratively re-weighted least squares (Tukey biweight), so gaps between
-   plants, a neighbour's leaves or a weed do not pull it;
+   plants, a neighbour's leaves or a weed do not pull it; its curvature is kept only when
+   its t statistic, with a standard error that takes the cells of a plant-sized block as
+   one sample (cluster-robust), reaches ``min_curvature_t`` (extrapolated to the robot, a
+   curvature fitted to plant scatter turns into ψ and e errors);
 5. ψ (deg) = atan x'(y_r), positive when the robot points left of the row direction;
    e (m) = x_r − x(y_r), positive when the robot reference point is right of the row.
 
@@ -308,26 +311,45 @@ def _joint_design(y: np.ndarray, k: np.ndarray, row_ids: np.ndarray, degree: int
 
 
 def _curvature_t(A: np.ndarray, x: np.ndarray, coef: np.ndarray, sw: np.ndarray,
-                 column: int) -> float:
+                 column: int, clusters: np.ndarray | None = None) -> float:
     """|t| statistic of ``coef[column]`` (the shared y² term) of a weighted least-squares
-    fit: coefficient / its standard error, σ² from the weighted residuals."""
+    fit: coefficient / its standard error.
+
+    With ``clusters`` (N,) non-negative int labels the standard error is cluster-robust
+    (sandwich, CR1 small-sample factor): the cells of one plant share its position error
+    (jitter, the side of it the camera sees), so they are not independent samples and
+    the i.i.d. σ² of the weighted residuals understates the variance (measured: |t| 20.3
+    i.i.d. vs 13.5 by plant-sized clusters on the demo's straight rows). Without, σ² is
+    taken from the weighted residuals as if every cell were independent."""
     Aw = A * sw[:, None]
-    dof = np.count_nonzero(sw) - A.shape[1]
-    if dof <= 0:
+    n, p = np.count_nonzero(sw), A.shape[1]
+    if n - p <= 0:
         return math.inf
-    sigma2 = float(np.sum((sw * (x - A @ coef)) ** 2)) / dof
     try:
-        cov = np.linalg.inv(Aw.T @ Aw) * sigma2
+        bread = np.linalg.inv(Aw.T @ Aw)
     except np.linalg.LinAlgError:
         return math.inf
-    se = math.sqrt(max(float(cov[column, column]), 0.0))
+    res = sw * (x - A @ coef)
+    if clusters is None:
+        var = float(np.sum(res ** 2)) / (n - p) * float(bread[column, column])
+    else:
+        used = sw > 0
+        g = int(np.count_nonzero(np.bincount(clusters[used])))
+        if g <= 1:
+            return math.inf
+        # the column's influence function summed per cluster: (A'WA)⁻¹ row · Σ_c A_i r_i
+        per_cluster = np.bincount(clusters[used], weights=(Aw[used] @ bread[column])
+                                  * res[used])
+        var = float(np.sum(per_cluster ** 2)) * g / (g - 1) * (n - 1) / (n - p)
+    se = math.sqrt(max(var, 0.0))
     return abs(float(coef[column])) / se if se > 0 else math.inf
 
 
 def _joint_fit(cells: np.ndarray, k: np.ndarray, degree: int, config: FollowConfig,
-               near_weight: bool = True):
+               near_weight: bool = True, with_t: bool = True):
     """IRLS (Tukey) least squares of the multi-row model → (coefficients, row ids,
-    per-row curvature, lattice, |t| of the shared y² coefficient (inf below degree 2))."""
+    per-row curvature, lattice, |t| of the highest shared term: y² at degree 2, y³ at 3;
+    inf below degree 2 or without ``with_t``)."""
     y, x = cells[:, 1], cells[:, 0]
     row_ids = np.unique(k)
     per_row = config.curvature_per_row and row_ids.size >= 3 and degree >= 2
@@ -345,11 +367,29 @@ def _joint_fit(cells: np.ndarray, k: np.ndarray, degree: int, config: FollowConf
         r = (x - A @ coef) / config.robust_scale_m
         robust = np.where(np.abs(r) < 1.0, (1.0 - r * r) ** 2, 0.0)
     t_curv = math.inf
-    if degree >= 2 and np.count_nonzero(sw) > A.shape[1]:
+    if with_t and degree >= 2 and np.count_nonzero(sw) > A.shape[1]:
         # the highest shared power: y² (after the intercepts and y), or y³ (the last column)
         column = (2 if lattice else row_ids.size) + 1 if degree == 2 else A.shape[1] - 1
-        t_curv = _curvature_t(A, x, coef, sw, column)
+        clusters = None
+        if config.curvature_cluster_m > 0:  # plant-sized blocks along each row
+            block = np.floor(y / config.curvature_cluster_m)
+            block = (block - block.min()).astype(np.intp)
+            clusters = (k - k.min()).astype(np.intp) * (int(block.max()) + 1) + block
+        t_curv = _curvature_t(A, x, coef, sw, column, clusters)
     return coef, row_ids, per_row, lattice, t_curv
+
+
+def _selected_fit(cells: np.ndarray, k: np.ndarray, degree: int, config: FollowConfig):
+    """:func:`_joint_fit` of ``degree`` whose highest shared term (the rows' curvature, or
+    its change along them) is dropped while its cluster-robust |t| is below
+    ``min_curvature_t`` (not distinguishable from the plants' scatter: extrapolated to the
+    robot it would turn the scatter into ψ, e errors) → (coefficients, row ids, per-row
+    curvature, lattice, degree kept)."""
+    coef, row_ids, per_row, lattice, t_curv = _joint_fit(cells, k, degree, config)
+    while degree >= 2 and t_curv < config.min_curvature_t:
+        degree -= 1
+        coef, row_ids, per_row, lattice, t_curv = _joint_fit(cells, k, degree, config)
+    return coef, row_ids, per_row, lattice, degree
 
 
 def _row_polynomial(coef: np.ndarray, row_ids: np.ndarray, per_row: bool, lattice: bool,
@@ -527,21 +567,21 @@ def fit_followed_row(
                                no_crop_ahead=True, y_ref_m=y_ref_m, all_cells_m=cells)
         span = float(np.ptp(sel[:, 1]))
         degree = min(config.fit_degree, 1 + int(span // config.min_span_for_curve_m))
-        coef, row_ids, per_row, lattice, t_curv = _joint_fit(sel, k, degree, config)
+        if reach >= far:
+            break
+        # the growing windows' cells are assigned by the full-degree fit: the curvature test
+        # is calibrated on the whole window (tested at every window, a 1.5 m window's O row
+        # failed it and its line took the next window's cells off the arc: 320x240 O frame
+        # of tests/rows/test_follow.py, ψ error 3.1° → 12.9°)
+        coef, row_ids, per_row, lattice, _ = _joint_fit(sel, k, degree, config,
+                                                        with_t=False)
         polys = [_row_polynomial(coef, row_ids, per_row, lattice, degree, int(kk))
                  for kk in k_of_peak]
         predicted = np.stack([np.polyval(p, y) for p in polys], axis=1)
-        if reach >= far:
-            break
         reach += config.window_growth_m
-    while degree >= 2 and t_curv < config.min_curvature_t:
-        # the highest shared term (the rows' curvature, or its change along them) is not
-        # distinguishable from the plants' scatter: drop it and re-fit the same cells (it
-        # would turn the scatter into ψ, e errors at the robot)
-        degree -= 1
-        coef, row_ids, per_row, lattice, t_curv = _joint_fit(sel, k, degree, config)
-        polys = [_row_polynomial(coef, row_ids, per_row, lattice, degree, int(kk))
-                 for kk in k_of_peak]
+    coef, row_ids, per_row, lattice, degree = _selected_fit(sel, k, degree, config)
+    polys = [_row_polynomial(coef, row_ids, per_row, lattice, degree, int(kk))
+             for kk in k_of_peak]
     coeffs = polys[int(np.flatnonzero(k_of_peak == 0)[0])]
     d1 = float(np.polyval(np.polyder(coeffs), 0.0)) if coeffs.size > 1 else 0.0
     d2 = float(np.polyval(np.polyder(coeffs, 2), 0.0)) if coeffs.size > 2 else 0.0
