@@ -32,8 +32,12 @@
    0.9 x the plant height) falls: more than a quarter canopy radius inside the view, within
    a quarter radius of its edge, or beyond.
 
+1d. Tracked over a pass (tracked): each evaluation bed driven over in --pass-frames frames
+   --pass-step m apart, the plants fused over frames by weeding.StemTracker (true camera
+   pose as odometry); the stem error of the crop tracks against the per-frame stems.
+
 Run: python benchmarks/bench_weeding.py [--scenes-per-cell N]
-     [--skip synth,stems,limits,cwfid,peese,speed]
+     [--skip synth,stems,limits,tracked,cwfid,peese,speed]
 """
 
 from __future__ import annotations
@@ -367,6 +371,78 @@ def stem_limits(scenes_per_cell: int, crops: list[str]) -> None:
             print(f"  cut, crown apex {where:<16} {_mean(v):>6} mm ({v.size} plants)")
 
 
+# --- 1d. tracked over a pass ---------------------------------------------------------------
+def tracked_passes(scenes_per_cell: int, crops: list[str], frames: int, step_m: float) -> None:
+    """Stem error (mm) of plants tracked over a pass (StemTracker): each evaluation bed's
+    seed rendered as ``frames`` frames ``step_m`` apart (the seeds and growth stages of
+    section 1; the bed is longer, so frame 0 is not section 1's bed), the camera's true
+    pose as odometry; per true crop whose stem is in view in some frame, its crop track
+    (one to one, within 0.1 m), against the per-frame stems of the same frames. Tracks
+    seen whole at least once apart from those only ever cut by the view."""
+    from scipy.optimize import linear_sum_assignment
+
+    from cropsight.synth.weeding import WeedingSceneConfig, render_weeding_sequence
+    from cropsight.weeding import StemTracker, ground_pose_in_world
+
+    for crop in crops:
+        pipe = WeedingPipeline(WeedingConfig(default_crop=crop),
+                               colour_model=scene_colour_model(COLOUR_SCENES, crop, COLOUR_SEED))
+        rows: dict[str, dict[int, list[float]]] = {
+            k: {} for k in ("per frame, frame 0", "per frame, all frames", "tracked, all",
+                            "tracked, seen whole", "tracked, only cut")}
+        for b, (lo, hi) in enumerate(DAT_BINS):
+            for weather in WEATHERS:
+                first = EVAL_SEED + (len(WEATHERS) * b + WEATHERS.index(weather)) * (
+                    scenes_per_cell)
+                for seed in range(first, first + scenes_per_cell):
+                    dat = float(np.random.default_rng(seed).uniform(lo, hi))
+                    seq = render_weeding_sequence(WeedingSceneConfig(
+                        crop=crop, days_after_transplanting=dat, weather=weather),
+                        frames=frames, step_m=step_m, seed=seed)
+                    tracker = StemTracker(pipe.config.tracking,
+                                          pipe.config.classifier.crop_threshold)
+                    seen: set[int] = set()
+                    for k, s in enumerate(seq):
+                        fr = s.render.to_frame(t_s=0.1 * k)
+                        r = pipe.process(fr)
+                        sc = weeding_detection_scores(r, s.truth.plant_instances, s.truth,
+                                                      fr.camera)
+                        rows["per frame, all frames"].setdefault(b, []).extend(
+                            sc.stem_errors_mm)
+                        if k == 0:
+                            rows["per frame, frame 0"].setdefault(b, []).extend(
+                                sc.stem_errors_mm)
+                        seen |= set(np.flatnonzero(
+                            np.isfinite(s.truth.stem_pixels).all(axis=1)).tolist())
+                        if r.T_ground_camera is not None:
+                            tracker.update(r, ground_pose_in_world(
+                                r, s.render.view.T_ground_camera))
+                    tracker.flush()
+                    tracks = [t for t in tracker.finished if t.is_crop]
+                    if not tracks or not seen:
+                        continue
+                    truth = seq[0].truth.stem_positions_m[sorted(seen), :2]
+                    est = np.array([t.stem_xy_m for t in tracks])
+                    d = np.hypot(*(truth[:, None] - est[None]).transpose(2, 0, 1))
+                    for i, j in zip(*linear_sum_assignment(d), strict=True):
+                        if d[i, j] >= 0.1:
+                            continue
+                        e = 1e3 * float(d[i, j])
+                        rows["tracked, all"].setdefault(b, []).append(e)
+                        key = "tracked, seen whole" if tracks[j].whole_hits else (
+                            "tracked, only cut")
+                        rows[key].setdefault(b, []).append(e)
+        print(f"\n[{crop}] stem error (mm) over passes of {frames} frames {step_m} m apart "
+              f"({scenes_per_cell} beds per cell), per DAT bin")
+        print(f"{'stems':<24}" + "".join(f"{lo:>4.0f}-{hi:<3.0f}" for lo, hi in DAT_BINS)
+              + "      all")
+        for name, per_bin in rows.items():
+            pooled = np.asarray(sum(per_bin.values(), []))
+            print(f"{name:<24}" + "".join(f"{_mean(np.asarray(per_bin.get(b, []))):>8}"
+                                          for b in range(len(DAT_BINS)))
+                  + f" {_mean(pooled):>8}  ({pooled.size})")
+
+
 # --- 2. CWFID -----------------------------------------------------------------------------
 def cwfid(folds: int) -> None:
     root = DATA / "cwfid-train"
@@ -550,6 +626,10 @@ def main() -> None:
                     help="synthetic beds with --default-model: planting-row prior on")
     ap.add_argument("--crop-spacing", type=float, default=None,
                     help="synthetic beds with --default-model: extraction.crop_spacing_m")
+    ap.add_argument("--pass-frames", type=int, default=5,
+                    help="tracked section: frames per pass over each bed")
+    ap.add_argument("--pass-step", type=float, default=0.1,
+                    help="tracked section: travel between the frames of a pass, m")
     a = ap.parse_args()
     skip = set(a.skip.split(","))
     if "speed" not in skip:
@@ -562,6 +642,8 @@ def main() -> None:
         stem_estimators(a.scenes_per_cell, a.crops.split(","))
     if "limits" not in skip:
         stem_limits(a.scenes_per_cell, a.crops.split(","))
+    if "tracked" not in skip:
+        tracked_passes(a.scenes_per_cell, a.crops.split(","), a.pass_frames, a.pass_step)
     if "synth" not in skip:
         synthetic(a.scenes_per_cell, a.train_scenes, a.crops.split(","), a.default_model,
                   a.stem_from, None if a.crown_regroup is None else a.crown_regroup == "on",

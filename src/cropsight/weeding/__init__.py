@@ -17,6 +17,7 @@ from cropsight.weeding.config import (
     PreprocessConfig,
     SegmentationConfig,
     StemRefineConfig,
+    StemTrackingConfig,
     ToolConfig,
     VeinConfig,
     WeedingConfig,
@@ -60,6 +61,12 @@ from cropsight.weeding.stems import (
     truncated_crown_stems,
     view_distance,
 )
+from cropsight.weeding.tracking import (
+    PlantTrack,
+    StemTracker,
+    dead_reckoning_pose,
+    ground_pose_in_world,
+)
 from cropsight.weeding.training import (
     DAT_BINS,
     labelled_feature_sets,
@@ -99,4 +106,6 @@ __all__ = [
     "save_classifier",
     "train_default_classifier", "plant_matrix", "labelled_training_set", "plant_label_image",
     "scene_feature_sets", "labelled_feature_sets", "two_layer_comparison",
+    "StemTrackingConfig", "PlantTrack", "StemTracker", "ground_pose_in_world",
+    "dead_reckoning_pose",
 ]

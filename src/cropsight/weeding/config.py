@@ -21,6 +21,7 @@ __all__ = [
     "ClassifierConfig",
     "PlantingPriorConfig",
     "ToolConfig",
+    "StemTrackingConfig",
     "WeedingConfig",
     "SegmentationMode",
 ]
@@ -402,6 +403,29 @@ class ToolConfig(StageConfig):
     )
 
 
+class StemTrackingConfig(StageConfig):
+    """Plants tracked over frames (:class:`cropsight.weeding.StemTracker`): each plant's
+    stem fused from every frame that saw it, whole views weighted above cut ones."""
+
+    gate_m: float = Field(
+        0.06, gt=0, description="a detection joins a track whose stem lies within this "
+        "distance on the ground (less than half the planting distance; more than the stem "
+        "error of a cut view, 22 mm mean on the broccoli beds), m",
+    )
+    cut_view_weight: float = Field(
+        0.05, gt=0, le=1, description="weight of a view that cuts the plant against a whole "
+        "one: a cut view's stem is biased, not only noisier (broccoli cut 22.2 mm vs whole "
+        "10.7 mm per frame), so a whole view should all but replace it. bench_weeding "
+        "tracked, 20 passes of 5 frames 0.1 m apart per crop, plants seen whole at least "
+        "once: broccoli 10.7 / 10.3 / 10.3 mm and lettuce 5.1 / 4.4 mm with 0.25 / 0.05 / "
+        "0.01, ratio",
+    )
+    max_missed: int = Field(
+        2, ge=0, description="updates a track may go unmatched before it is finished (the "
+        "plant has left the view), count",
+    )
+
+
 class WeedingConfig(ThreadLimits):
     """The whole weeding pipeline."""
 
@@ -419,6 +443,8 @@ class WeedingConfig(ThreadLimits):
         "are weeds)",
     )
     tool: ToolConfig = Field(default_factory=ToolConfig, description="tool frame and latency")
+    tracking: StemTrackingConfig = Field(
+        default_factory=StemTrackingConfig, description="plants tracked over frames")
     refine_stems: bool = Field(
         False, description="move stems by the vein IRLS of 003_ §3.5 (off: on the synthetic "
         "beds it did not beat the wavelet peaks, see the benchmark)",

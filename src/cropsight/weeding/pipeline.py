@@ -138,6 +138,7 @@ class WeedingPipeline:
         common = dict(
             segmentation_mode=seg.mode, camera_height_m=ground.camera_height_m,
             ground_normal_camera=tuple(float(v) for v in ground.normal),
+            T_ground_camera=np.array(ground.T_ground_camera, dtype=np.float64),
             ground_tilt_deg=float(np.degrees(np.arccos(min(1.0, abs(float(ground.normal[2])))))),
             vegetation_ratio=float(seg.vegetation.mean()), vegetation=seg.vegetation,
             labels=ext.labels, assumptions=tuple(frame.meta.get("assumptions", ())),

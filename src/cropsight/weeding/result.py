@@ -68,6 +68,10 @@ class WeedingResult(FrameResult):
     ground_tilt_deg: float = float("nan")
     ground_normal_camera: tuple[float, float, float] | None = dataclasses.field(
         default=None, metadata={"debug": True})
+    #: (4, 4) pose of the camera in this frame's fitted ground frame, or None; with the
+    #: camera's pose in a world frame (odometry) it places the plants in that world frame
+    T_ground_camera: np.ndarray | None = dataclasses.field(
+        default=None, metadata={"debug": True})
     vegetation_ratio: float = float("nan")
     process_time_s: float = float("nan")
     assumptions: tuple[str, ...] = ()
