@@ -73,6 +73,23 @@ def test_levelling_transform_puts_ground_at_z0():
     assert np.allclose(h[s.vegetation], g.xyz[..., 2][s.vegetation], atol=1e-4)
 
 
+def test_image_up_forward_axis_keeps_the_heading_of_a_downward_camera_on_a_slope():
+    # a camera looking down at soil tilted 12° / -6° (the scene's default): the optical
+    # axis projects on the plane in the slope's direction, image up does not turn with it
+    s = make_scene(96, 72, 3, vegetation_fraction=0.3, noise_m=0.0)
+    c = Cloud.from_depth(s.depth, s.camera)
+    by_axis = fit_ground(c, up=s.normal, rng=0)
+    by_image = fit_ground(c, GroundConfig(forward_axis="image_up"), up=s.normal, rng=0)
+    assert np.allclose(by_axis.normal, by_image.normal)
+    R = by_image.T_ground_camera[:3, :3]
+    image_up = R @ [0, -1, 0]
+    assert image_up[1] > 0.95 and abs(image_up[0]) < 1e-9  # image up → +y, no x part
+    assert np.allclose(by_image.T_ground_camera[:3, 3], by_axis.T_ground_camera[:3, 3])
+    assert abs((by_axis.T_ground_camera[:3, :3] @ [0, -1, 0])[0]) > 0.05  # turned by slope
+    with pytest.raises(ValueError):
+        GroundConfig(forward_axis="sideways")
+
+
 def test_rodrigues_and_levelling_edge_cases():
     for a in ([0, 0, 1], [0, 0, -1], [1, 0, 0], [0.3, -0.2, 0.9]):
         R = rotation_between(a, [0, 0, 1])

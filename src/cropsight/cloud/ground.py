@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Literal
 
 import numpy as np
 from pydantic import Field
@@ -63,6 +64,12 @@ class GroundConfig(StageConfig):
         (0.0, 0.0, -1.0),
         description="expected up direction in the cloud's frame (default: camera looking straight "
         "down, as 003_/004_); pass `up=` per frame for a tilted camera",
+    )
+    forward_axis: Literal["optical_axis", "image_up"] = Field(
+        "optical_axis", description="the ground frame's +y: the optical axis projected on the "
+        "plane (a forward-looking camera; image up where the axis is within ~3° of the "
+        "normal), or image up projected (a camera looking down, mounted with the top of the "
+        "image toward travel: the frame then keeps its heading when the soil tilts)",
     )
     max_trials: int = Field(1000, ge=1, description="most plane hypotheses (004_: 1000)")
     confidence: float = Field(
@@ -353,7 +360,8 @@ def fit_ground(
     r_in = resid.reshape(cloud.shape)[inliers].astype(np.float64)
     rms = float(np.sqrt(np.mean(r_in * r_in))) if n_in else float("nan")
     angle = math.degrees(math.acos(min(1.0, abs(float(normal @ up_vec)))))
-    T = levelling_transform(normal, offset)
+    T = levelling_transform(normal, offset) if config.forward_axis == "optical_axis" else (
+        levelling_transform(normal, offset, forward=(0.0, -1.0, 0.0)))
     ok, reason = True, ""
     if n_in < config.min_inliers or ratio < config.min_inlier_ratio:
         ok = False

@@ -70,6 +70,7 @@ def _ground_default() -> GroundConfig:
     return GroundConfig(
         inlier_distance_m=0.01, max_normal_angle_deg=30.0, score_sample_size=2000,
         batch_size=32, refine_sample_size=20000, refine_iterations=2,
+        forward_axis="image_up",  # a downward camera: y = image up whatever the bed's slope
     )
 
 

@@ -14,7 +14,8 @@ __all__ = ["Plant", "WeedingResult", "observation_records"]
 
 @dataclasses.dataclass(frozen=True)
 class Plant:
-    """One plant. Ground frame: x right, y forward, z up, origin below the camera (mm)."""
+    """One plant. Ground frame: x right, y forward (the top of the image: mount the camera
+    with it toward travel), z up along the fitted soil normal, origin below the camera (mm)."""
 
     plant_id: int
     is_crop: bool | None  # None when no classifier was given
