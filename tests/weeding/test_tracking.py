@@ -116,3 +116,37 @@ def test_a_pass_over_a_synthetic_bed_gives_one_track_per_crop():
     # one track per plant: no true stem has two crop tracks within the gate
     assert ((d < pipe.config.tracking.gate_m).sum(axis=1) <= 1).all()
     assert len(crops) <= len(truth)
+
+
+def test_a_weeding_run_writes_its_tracked_plants(tmp_path):
+    """The runner tracks a recording's plants (poses from the recording) and writes one
+    row per plant; every crop seen whole lies on a true stem."""
+    import csv
+
+    from cropsight.pipeline.apps import WEEDING_TRACKS_CSV
+    from cropsight.pipeline.runner import run
+    from cropsight.synth.export import WEEDING_STEP_M, write_recording
+    from cropsight.synth.weeding import WeedingSceneConfig, render_weeding_sequence
+
+    scene = WeedingSceneConfig(crop="lettuce", days_after_transplanting=15.0)
+    rec = write_recording(tmp_path / "rec", "weeding", frames=3, seed=4, config=scene)
+    run("weeding", rec, tmp_path / "run", {"default_crop": "lettuce"}, progress=False)
+    with (tmp_path / "run" / WEEDING_TRACKS_CSV).open(encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    crops = [r for r in rows if r["is_crop"] == "True" and int(r["whole_hits"]) > 0]
+    assert crops and all(int(r["hits"]) >= 1 for r in rows)
+    # the recording's world frame: frame 0's fitted ground (its origin the camera's foot
+    # on the fitted plane, y along travel); the true stems brought into it
+    from cropsight.sources import open_source
+    from cropsight.weeding import WeedingConfig, WeedingPipeline
+
+    first = render_weeding_sequence(scene, frames=3, step_m=WEEDING_STEP_M, seed=4)[0]
+    src = open_source(rec)
+    r0 = WeedingPipeline(WeedingConfig(default_crop="lettuce")).process(next(iter(src)))
+    src.close()
+    T_fit_scene = r0.T_ground_camera @ np.linalg.inv(first.render.view.T_ground_camera)
+    stems = first.truth.stem_positions_m
+    truth = (stems @ T_fit_scene[:3, :3].T + T_fit_scene[:3, 3])[:, :2]
+    est = np.array([[float(r["stem_x_m"]), float(r["stem_y_m"])] for r in crops])
+    d = np.hypot(*(truth[:, None] - est[None]).transpose(2, 0, 1)).min(axis=0)
+    assert (d < 0.03).all(), d

@@ -29,7 +29,8 @@ from cropsight.config import StageConfig
 from cropsight.errors import ConfigError, DependencyError
 
 __all__ = ["AppSpec", "LoadedApp", "APPS", "register_app", "get_app", "app_names", "resolve",
-           "harvest_field_map", "WeedingRunState", "weeding_process"]
+           "harvest_field_map", "WeedingRunState", "weeding_process", "weeding_tracks",
+           "WEEDING_TRACKS_CSV"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -122,6 +123,7 @@ APPS: dict[str, AppSpec] = {
         config="cropsight.weeding.config:WeedingConfig",
         state_takes_config=True,
         overlay="cropsight.weeding.overlay:weeding_frame_overlay",
+        finish="cropsight.pipeline.apps:weeding_tracks",
         description="weeding robot: crop/weed plants, stem positions (mm), canopy (003_)",
         series=("camera_height_m", "ground_tilt_deg", "vegetation_ratio"),
     ),
@@ -199,15 +201,64 @@ def harvest_field_map(state: Any, out_dir: Path) -> list[Path]:
 
 class WeedingRunState:
     """Per-run state of weeding: one :class:`~cropsight.weeding.WeedingPipeline` (its
-    colour model and classifier are built once per run, not per frame)."""
+    colour model and classifier are built once per run, not per frame) and one
+    :class:`~cropsight.weeding.StemTracker` that fuses each plant over the frames.
+
+    A frame is placed in the world by its ``pose`` (``T_world_vehicle``; the vehicle's
+    origin taken at the camera's foot, its +y = the top of the image, as the weeding ground
+    frame) or, without one, by dead reckoning at ``tool.speed_mps`` along +y since the
+    first frame (the speed the tool prediction assumes)."""
 
     def __init__(self, config: Any) -> None:
+        from cropsight.weeding import StemTracker
         from cropsight.weeding.pipeline import WeedingPipeline
 
         self.pipeline = WeedingPipeline(config)
+        self.tracker = StemTracker(config.tracking, config.classifier.crop_threshold)
+        self.first_t_s: float | None = None
+
+    def track(self, frame: Any, result: Any) -> None:
+        """Add ``result``'s plants to the tracker (a frame without ground adds nothing)."""
+        from cropsight.weeding import dead_reckoning_pose
+
+        if self.first_t_s is None:
+            self.first_t_s = float(frame.t_s)
+        if frame.pose is not None:
+            T_world_ground = frame.pose
+        else:
+            travel = (float(frame.t_s) - self.first_t_s) * self.pipeline.config.tool.speed_mps
+            T_world_ground = dead_reckoning_pose(travel)
+        self.tracker.update(result, T_world_ground)
 
 
 def weeding_process(frame: Any, state: WeedingRunState, config: Any) -> Any:
     """The runner's ``process(frame, state, config)`` for weeding: the run's pipeline on
-    ``frame`` (``config`` is the one the state was made with)."""
-    return state.pipeline.process(frame)
+    ``frame`` (``config`` is the one the state was made with), its plants then tracked."""
+    result = state.pipeline.process(frame)
+    state.track(frame, result)
+    return result
+
+
+#: end-of-run file of the tracked plants (one row per plant)
+WEEDING_TRACKS_CSV = "tracked_plants.csv"
+
+
+def weeding_tracks(state: WeedingRunState, out_dir: Path) -> list[Path]:
+    """End of a weeding run: every tracked plant (stem fused over frames, world frame of
+    the poses, m) as ``tracked_plants.csv``; nothing when no plant was seen."""
+    import csv
+
+    from cropsight.weeding import PlantTrack
+
+    state.tracker.flush()
+    tracks = state.tracker.finished
+    if not tracks:
+        return []
+    path = Path(out_dir) / WEEDING_TRACKS_CSV
+    names = [f.name for f in dataclasses.fields(PlantTrack)]
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(names)
+        for t in tracks:
+            w.writerow([getattr(t, n) for n in names])
+    return [path]
