@@ -212,11 +212,14 @@ class WeedingPipeline:
                     stems_px = np.where(joined[:, None], centroid, features.stems_px)
                     origin = seed
         on = lab > 0
-        plant_ids, plant_h = lab[on], hmap[on]
+        plant_ids = lab[on]
         area_px = np.bincount(plant_ids, minlength=k + 1)[1:]
-        hmax_all = np.zeros(k + 1, np.float32)
-        np.maximum.at(hmax_all, plant_ids, plant_h)  # heights ≥ 0; no sort needed
-        hmax = hmax_all[1:].astype(float)
+        # canopy height from measured depth only: the map fills pixels without depth with
+        # the frame's median vegetation height (for the wavelet), which is not this plant's
+        measured = on & np.isfinite(seg.height_m)
+        hmax_all = np.full(k + 1, -np.inf, np.float32)
+        np.maximum.at(hmax_all, lab[measured], hmap[measured])  # no sort needed
+        hmax = np.where(np.isfinite(hmax_all[1:]), np.maximum(hmax_all[1:], 0), np.nan)
         p_ground = stems_to_ground(stems_px, camera, ground)
         touches = np.zeros(k + 1, bool)  # plants with pixels on the view's edge band
         touches[np.unique(lab[self._view_edge(lab.shape)])] = True

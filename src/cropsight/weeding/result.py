@@ -26,7 +26,7 @@ class Plant:
     stem_y_mm: float
     tool_x_mm: float
     tool_y_mm: float
-    canopy_height_m: float
+    canopy_height_m: float  # highest measured point above the ground; NaN: no depth on it
     canopy_radius_m: float
     area_m2: float
     leaf_count: int
