@@ -192,25 +192,44 @@ class FollowConfig(StageConfig):
         "plants of one frame: measured ψ error 1.5° → 3° on synthetic S/O rows)",
     )
     min_curvature_t: float = Field(
-        15.0, ge=0, description="the shared y² term is kept only when |coefficient| / its "
-        "standard error reaches this (else the rows are fitted as lines); the standard error "
-        "is cluster-robust over curvature_cluster_m blocks (cells of one plant are not "
-        "independent). Straight rows reach a cluster-robust |t| of 10 from systematic "
-        "effects, not scatter (bench_rows' 4 straight open-loop frames and their 4 mirrored "
-        "held-out ones, exact and SGBM: max 10.3; their quadratic's ψ error up to 2.8°, a "
-        "line's ≤ 0.6°), the S and O rows of those sets 38–95; gentle O rows (R 16–80 m, 16 "
-        "frames) 4–43, where a line costs ~3° at R 40 m. Measured before -> after (i.i.d. "
-        "cells, 15 -> cluster-robust, 15): the demo recording's first frame (straight rows, "
-        "seed 7, 480x360) |t| 20.3 -> 13.5, ψ −7.0° -> −1.9° (true −2.9°), e −1.7 -> 4.2 "
-        "cm (true 9.4); bench_rows' open loop and held-out half unchanged; the gentle O rows "
-        "ψ / e error 2.34° / 4.57 cm -> 2.36° / 4.53 (exact), 2.09° / 4.56 -> 2.26° / 4.66 "
-        "(SGBM); with 20 instead: 2.62° / 4.62, 2.79° / 5.43, ratio",
+        15.0, ge=0, description="the curvature (the parabola's y² term or the circles' A) "
+        "is kept only when |coefficient| / its standard error reaches this (else the rows "
+        "are fitted as lines); the standard error is cluster-robust over "
+        "curvature_cluster_m blocks (cells of one plant are not independent). Cluster-"
+        "robust |t| of the kept model on bench_rows' open loop, its held-out half and "
+        "test_follow's 320x240 frames, exact and SGBM: straight rows ≤ 10.6 (systematic "
+        "effects, not scatter: a quadratic's ψ error there up to 2.8°, a line's ≤ 0.6°), "
+        "S and O rows 40–110; the demo recording's straight rows (seed 7, 480x360, 4 "
+        "frames) ≤ 14.2; gentle O rows (R 16–80 m, 16 frames, seeds 500+) 1–51, where a "
+        "line costs ~3° at R 40 m (their mean ψ / e error, exact / SGBM: 2.37° / 4.69 cm, "
+        "2.10° / 4.45 with 12.5; 2.39° / 4.64, 2.29° / 4.79 with 15; 2.64° / 4.74, 2.60° / "
+        "5.27 with 20). Demo frame 0 before -> after (i.i.d. cells -> cluster-robust): |t| "
+        "20.3 -> 14.2, ψ −7.0° -> −1.9° (true −2.9°), e −1.7 -> 4.2 cm (true 9.4), ratio",
     )
     curvature_cluster_m: float = Field(
         0.25, ge=0, description="the curvature test's standard error treats the cells of "
         "each row in blocks of this length along y as one sample (about a plant: the "
-        "synthetic rows' plant spacing 0.25 m; 0.5 and 1.0 m give the same split: straight "
-        "≤ 11.1, curved ≥ 36.2); 0: every cell independent (|t| 1.2–1.6× higher there), m",
+        "synthetic rows' plant spacing 0.25 m; for the parabolas 0.5 and 1.0 m give the same "
+        "split of bench_rows' frames: straight ≤ 11.1, curved ≥ 36.2); 0: every cell "
+        "independent (|t| 1.2–1.6× higher there), m",
+    )
+    concentric_arcs: bool = Field(
+        True, description="a curved fit (degree 2, the parabolas' curvature kept by "
+        "min_curvature_t) also tries the rows as concentric circles, A(x² + y²) − x + c·y + "
+        "D_k = 0 (shared centre, D_k = d_0 + d_1 k + d_2 k² "
+        "with equal_spacing: equally spaced radii; parallel lines as A → 0), and keeps the "
+        "model of the two (as many parameters) with the lower robust loss: the circles fit "
+        "O rows and rows planted as offsets of one another, where the parabolas x = a_k + "
+        "b y + (c + c′k) y² miss y⁴/8R³ (noise-free O rows of R 8 m: ψ −0.8° to −3.1° at the "
+        "robot, the circles 0.0°); the parabolas fit rows shifted sideways. Mean ψ / e "
+        "error, parabolas -> both: bench_rows open loop, 12 frames 640x480, exact 1.52° / "
+        "2.04 cm -> 1.22° / 1.99, SGBM 1.53° / 1.85 -> 1.21° / 1.52; its held-out half "
+        "(mirrored poses, seeds 300+) exact 2.08° / 2.55 -> 2.00° / 2.47, SGBM 2.81° / "
+        "3.93 -> 2.62° / 3.67; test_follow's six 320x240 frames exact 2.82° / 3.69 -> "
+        "2.63° / 3.41, SGBM 2.50° / 3.25 -> 2.52° / 3.12; gentle O rows (min_curvature_t) "
+        "exact 2.36° / 4.53 -> 2.39° / 4.64, SGBM 2.26° / 4.66 -> 2.29° / 4.79. CPU of the "
+        "fit on curved rows +1.2–1.7 ms (bench_rows' 12 frames 4.9 -> 6.2 ms), straight "
+        "rows unchanged (speed frame 4.6 ms); flag",
     )
     equal_spacing: bool = Field(
         True, description="row intercepts a_k = a_0 + kΔ (equally spaced rows, Δ fitted), so "

@@ -15,10 +15,12 @@ right, y forward, z up, origin below the camera):
 3. the followed row is the histogram peak nearest the robot (it straddles the row);
 4. its centre line x(y) is a polynomial fitted to the cells within ``band_half_width_m``
    of it by iteratively re-weighted least squares (Tukey biweight), so gaps between
-   plants, a neighbour's leaves or a weed do not pull it; its curvature is kept only when
-   its t statistic, with a standard error that takes the cells of a plant-sized block as
-   one sample (cluster-robust), reaches ``min_curvature_t`` (extrapolated to the robot, a
-   curvature fitted to plant scatter turns into ψ and e errors);
+   plants, a neighbour's leaves or a weed do not pull it; curved, the rows are parabolas
+   or concentric circles, whichever fits with the lower robust loss; the curvature is
+   kept only when its t statistic, with a standard error that takes the cells of a
+   plant-sized block as one sample (cluster-robust), reaches ``min_curvature_t``
+   (extrapolated to the robot, a curvature fitted to plant scatter turns into ψ and e
+   errors);
 5. ψ (deg) = atan x'(y_r), positive when the robot points left of the row direction;
    e (m) = x_r − x(y_r), positive when the robot reference point is right of the row.
 
@@ -34,6 +36,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -56,6 +59,13 @@ LOCAL_WINDOW_SIGMAS = 3.0
 LOCAL_POLY_DEGREE = 4
 LOCAL_POLY_SIGMAS = 1.5
 LOCAL_POLY_SAMPLES = 61
+#: the concentric-circle rows returned as polynomials of this degree, sampled over the fit
+CONIC_POLY_DEGREE = 4
+CONIC_POLY_SAMPLES = 81
+#: fits of the circles with the row centres of the previous fit in their x² regressor, at
+#: most, until no centre moves by CONIC_TOLERANCE_M
+CONIC_ITERATIONS = 6
+CONIC_TOLERANCE_M = 1e-3
 #: smallest horizontal length of a pose's forward axis (else it is not a ground vehicle)
 MIN_FORWARD_IN_PLANE = 0.5
 
@@ -295,14 +305,40 @@ def _row_peaks(hist: np.ndarray, centres: np.ndarray, config: FollowConfig) -> n
     return np.sort(centres[np.array(kept)])
 
 
-def _joint_design(y: np.ndarray, k: np.ndarray, row_ids: np.ndarray, degree: int,
-                  curvature_per_row: bool, lattice: bool) -> np.ndarray:
-    """Columns: the intercepts (one per row, or a_0 and the spacing Δ of a_k = a_0 + kΔ),
-    then shared y, y², (k·y²), y³ up to ``degree``."""
+class _JointFit(NamedTuple):
+    """The multi-row model of :func:`_joint_fit`: ``coef`` for the columns of
+    :func:`_joint_design`; ``conic``: the rows are the concentric circles (or parallel
+    lines) x = D_k + c·y + A(x² + y²); ``k2``: the lattice has a k² term (D_k of
+    concentric circles of equally spaced radii); ``t``: |t| of the highest shared term;
+    ``loss``: Σ w·ρ(r / robust_scale_m) of the last IRLS step (Tukey's ρ, 1 beyond the
+    scale)."""
+
+    coef: np.ndarray
+    row_ids: np.ndarray
+    degree: int
+    per_row: bool
+    lattice: bool
+    conic: bool
+    k2: bool
+    t: float
+    loss: float = math.inf
+
+
+def _joint_design(x: np.ndarray, y: np.ndarray, k: np.ndarray, row_ids: np.ndarray,
+                  degree: int, curvature_per_row: bool, lattice: bool, conic: bool = False,
+                  k2: bool = False) -> np.ndarray:
+    """Columns: the intercepts (one per row, or a_0 and the spacing Δ of a_k = a_0 + kΔ,
+    with ``k2`` also k²), then shared y, y², (k·y²), y³ up to ``degree``; with ``conic``
+    (degree 2) y and x² + y² instead (the circle A(x² + y²) − x + c·y + D_k = 0 solved for
+    its linear x, ``x`` there the rows' centres at the cells' y, not the cells' own x)."""
     if lattice:
         cols = [np.ones((y.size, 1)), k[:, None].astype(np.float64)]
+        if k2:
+            cols.append((k * k)[:, None].astype(np.float64))
     else:
         cols = [(k[:, None] == row_ids[None, :]).astype(np.float64)]
+    if conic:
+        return np.concatenate(cols + [y[:, None], (x * x + y * y)[:, None]], axis=1)
     for p in range(1, degree + 1):
         cols.append((y ** p)[:, None])
         if p == 2 and curvature_per_row:
@@ -346,64 +382,142 @@ def _curvature_t(A: np.ndarray, x: np.ndarray, coef: np.ndarray, sw: np.ndarray,
 
 
 def _joint_fit(cells: np.ndarray, k: np.ndarray, degree: int, config: FollowConfig,
-               near_weight: bool = True, with_t: bool = True):
-    """IRLS (Tukey) least squares of the multi-row model → (coefficients, row ids,
-    per-row curvature, lattice, |t| of the highest shared term: y² at degree 2, y³ at 3;
-    inf below degree 2 or without ``with_t``)."""
+               near_weight: bool = True, with_t: bool = True,
+               start: _JointFit | None = None) -> _JointFit:
+    """IRLS (Tukey) least squares of the multi-row model (:class:`_JointFit`; its ``t``:
+    |t| of the highest shared term, y² or A at degree 2, y³ at 3; inf below degree 2 or
+    without ``with_t``).
+
+    With ``start`` (a fit of the same cells) the rows are the concentric circles
+    (degree 2): x = D_k + c·y + A(x̂² + y²), x̂ the row centre at the cell's y, taken from
+    ``start`` and then from the circles themselves until they settle (the cells' own x
+    in x² would let each row's lateral spread, ±10 cm of leaves, set A)."""
     y, x = cells[:, 1], cells[:, 0]
     row_ids = np.unique(k)
-    per_row = config.curvature_per_row and row_ids.size >= 3 and degree >= 2
+    conic = start is not None and degree == 2
+    per_row = config.curvature_per_row and row_ids.size >= 3 and degree >= 2 and not conic
     lattice = config.equal_spacing and row_ids.size >= 2
-    A = _joint_design(y, k, row_ids, degree, per_row, lattice)
+    k2 = conic and lattice and row_ids.size >= 3
     near = np.exp(-np.maximum(y, 0.0) / config.near_weight_length_m) if near_weight else 1.0
     w = cells[:, 2] * near
-    robust = np.ones_like(w)
-    coef = np.zeros(A.shape[1])
-    for _ in range(config.robust_iterations + 1):
-        sw = np.sqrt(w * robust)
-        if np.count_nonzero(sw) <= A.shape[1]:
-            break
-        coef, *_ = np.linalg.lstsq(A * sw[:, None], x * sw, rcond=None)
-        r = (x - A @ coef) / config.robust_scale_m
-        robust = np.where(np.abs(r) < 1.0, (1.0 - r * r) ** 2, 0.0)
+    centre, fit = x, start
+    for it in range(CONIC_ITERATIONS if conic else 1):
+        if conic:
+            previous, centre = centre, np.empty_like(x)
+            for kk in row_ids:
+                m = k == kk
+                centre[m] = _row_x(fit, int(kk), y[m])
+            if it > 0 and float(np.max(np.abs(centre - previous))) < CONIC_TOLERANCE_M:
+                break  # the last fit's regressor already had these centres
+        A = _joint_design(centre, y, k, row_ids, degree, per_row, lattice, conic, k2)
+        robust = np.ones_like(w)
+        coef = np.zeros(A.shape[1])
+        for _ in range(config.robust_iterations + 1):
+            sw = np.sqrt(w * robust)
+            if np.count_nonzero(sw) <= A.shape[1]:
+                break
+            Aw = A * sw[:, None]
+            if conic:  # a few columns: the normal equations cost half an SVD's CPU
+                coef = np.linalg.lstsq(Aw.T @ Aw, Aw.T @ (x * sw), rcond=None)[0]
+            else:
+                coef = np.linalg.lstsq(Aw, x * sw, rcond=None)[0]
+            r = (x - A @ coef) / config.robust_scale_m
+            robust = np.where(np.abs(r) < 1.0, (1.0 - r * r) ** 2, 0.0)
+        fit = _JointFit(coef, row_ids, degree, per_row, lattice, conic, k2, math.inf)
+    u = (x - A @ coef) / config.robust_scale_m
+    loss = float(np.sum(w * np.where(np.abs(u) < 1.0, 1.0 - (1.0 - u * u) ** 3, 1.0)))
     t_curv = math.inf
     if with_t and degree >= 2 and np.count_nonzero(sw) > A.shape[1]:
-        # the highest shared power: y² (after the intercepts and y), or y³ (the last column)
-        column = (2 if lattice else row_ids.size) + 1 if degree == 2 else A.shape[1] - 1
+        # the highest shared term: y² (after the intercepts and y), A (the conic's last
+        # column) or y³ (the last column)
+        column = (A.shape[1] - 1 if conic or degree > 2
+                  else (2 if lattice else row_ids.size) + 1)
         clusters = None
         if config.curvature_cluster_m > 0:  # plant-sized blocks along each row
             block = np.floor(y / config.curvature_cluster_m)
             block = (block - block.min()).astype(np.intp)
             clusters = (k - k.min()).astype(np.intp) * (int(block.max()) + 1) + block
         t_curv = _curvature_t(A, x, coef, sw, column, clusters)
-    return coef, row_ids, per_row, lattice, t_curv
+    return _JointFit(coef, row_ids, degree, per_row, lattice, conic, k2, t_curv, loss)
 
 
-def _selected_fit(cells: np.ndarray, k: np.ndarray, degree: int, config: FollowConfig):
+def _selected_fit(cells: np.ndarray, k: np.ndarray, degree: int,
+                  config: FollowConfig) -> _JointFit:
     """:func:`_joint_fit` of ``degree`` whose highest shared term (the rows' curvature, or
     its change along them) is dropped while its cluster-robust |t| is below
     ``min_curvature_t`` (not distinguishable from the plants' scatter: extrapolated to the
-    robot it would turn the scatter into ψ, e errors) → (coefficients, row ids, per-row
-    curvature, lattice, degree kept)."""
-    coef, row_ids, per_row, lattice, t_curv = _joint_fit(cells, k, degree, config)
-    while degree >= 2 and t_curv < config.min_curvature_t:
-        degree -= 1
-        coef, row_ids, per_row, lattice, t_curv = _joint_fit(cells, k, degree, config)
-    return coef, row_ids, per_row, lattice, degree
+    robot it would turn the scatter into ψ, e errors).
+
+    At degree 2 with ``concentric_arcs``, when the parabolas' curvature passes the test,
+    the concentric circles are fitted too and the model of the two with the lower robust
+    loss is kept (as many parameters each: the
+    circles fit O rows and rows planted as offsets of one another, the parabolas rows
+    shifted sideways, x = a_k + f(y))."""
+    fit = _joint_fit(cells, k, degree, config)
+    if degree == 2 and config.concentric_arcs and fit.t >= config.min_curvature_t:
+        # the rows are curved: as circles? (straight rows skip the circles' CPU)
+        circles = _joint_fit(cells, k, degree, config, start=fit)
+        if circles.loss < fit.loss:
+            fit = circles
+    while fit.degree >= 2 and fit.t < config.min_curvature_t:
+        fit = _joint_fit(cells, k, fit.degree - 1, config)
+    return fit
 
 
-def _row_polynomial(coef: np.ndarray, row_ids: np.ndarray, per_row: bool, lattice: bool,
-                    degree: int, k: int) -> np.ndarray:
-    """x(y) polynomial (highest power first) of row ``k`` from the joint coefficients."""
-    if lattice:
-        terms, idx = [coef[0] + k * coef[1]], 2
+def _row_intercept(fit: _JointFit, k: int) -> tuple[float, int]:
+    """(intercept a_k or D_k of row ``k``, index of the first shared column)."""
+    c = fit.coef
+    if fit.lattice:
+        if fit.k2:
+            return float(c[0] + k * c[1] + k * k * c[2]), 3
+        return float(c[0] + k * c[1]), 2
+    return float(c[int(np.flatnonzero(fit.row_ids == k)[0])]), fit.row_ids.size
+
+
+def _row_x(fit: _JointFit, k: int, y: np.ndarray) -> np.ndarray:
+    """x (m) of row ``k``'s centre line at ``y`` (m from the reference point)."""
+    if not fit.conic:
+        return np.polyval(_row_polynomial(fit, k), y)
+    d, i = _row_intercept(fit, k)
+    c, a = float(fit.coef[i]), float(fit.coef[i + 1])
+    q = d + c * y + a * y * y
+    # the root of a·x² − x + q = 0 through the line x = q as a → 0 (stable for any a)
+    return 2.0 * q / (1.0 + np.sqrt(np.maximum(1.0 - 4.0 * a * q, 0.0)))
+
+
+def _row_geometry(fit: _JointFit, k: int) -> tuple[float, float, float]:
+    """(x, dx/dy, signed curvature 1/m) of row ``k`` at y = 0 (the reference point)."""
+    if not fit.conic:
+        p = _row_polynomial(fit, k)
+        d1 = float(np.polyval(np.polyder(p), 0.0)) if p.size > 1 else 0.0
+        d2 = float(np.polyval(np.polyder(p, 2), 0.0)) if p.size > 2 else 0.0
+        return float(np.polyval(p, 0.0)), d1, d2 / (1.0 + d1 * d1) ** 1.5
+    d, i = _row_intercept(fit, k)
+    c, a = float(fit.coef[i]), float(fit.coef[i + 1])
+    x0 = float(_row_x(fit, k, np.zeros(1))[0])
+    # implicit derivative of a(x² + y²) − x + c·y + d = 0; circle of radius
+    # √(1 + c² − 4ad) / 2|a| (its centre toward +x when a > 0)
+    slope = c / (1.0 - 2.0 * a * x0)
+    return x0, slope, 2.0 * a / math.sqrt(max(1.0 + c * c - 4.0 * a * d, 1e-12))
+
+
+def _row_polynomial(fit: _JointFit, k: int, y_span: tuple[float, float] = (0.0, 1.0)
+                    ) -> np.ndarray:
+    """x(y) polynomial (highest power first) of row ``k``: the model's own, or for the
+    conic a degree-CONIC_POLY_DEGREE fit to it sampled over ``y_span`` (m)."""
+    if fit.conic:
+        y = np.linspace(y_span[0], y_span[1], CONIC_POLY_SAMPLES)
+        return np.polyfit(y, _row_x(fit, k, y), CONIC_POLY_DEGREE)
+    c = fit.coef
+    if fit.lattice:
+        terms, idx = [c[0] + k * c[1]], 2
     else:
-        terms, idx = [coef[int(np.flatnonzero(row_ids == k)[0])]], row_ids.size
-    for p in range(1, degree + 1):
-        value = coef[idx]
+        terms, idx = [c[int(np.flatnonzero(fit.row_ids == k)[0])]], fit.row_ids.size
+    for p in range(1, fit.degree + 1):
+        value = c[idx]
         idx += 1
-        if p == 2 and per_row:
-            value = value + k * coef[idx]
+        if p == 2 and fit.per_row:
+            value = value + k * c[idx]
             idx += 1
         terms.append(value)
     return np.array(terms[::-1])
@@ -518,6 +632,10 @@ def fit_followed_row(
     c′k) y² + d y³ (y from the reference point): parallel rows share the slope at the
     robot, translated S rows share every term, concentric O rows differ in curvature
     ≈ linearly in k. Each row keeps its own intercept a_k, so no spacing is assumed.
+    With ``concentric_arcs`` the rows may instead be concentric circles A(x² + y²) − x +
+    c·y + D_k = 0 (exact for O rows and rows planted as offsets of one another), kept
+    when their robust loss is the lower; ψ, e and the curvature then come from the
+    circle itself, ``coeffs`` is its degree-4 polynomial over the fitted span.
 
     ``cells`` (M, 3) x, y, weight (m); the robot reference point is (``x_ref_m``,
     ``y_ref_m``) on the ground. Scene failures give ``ok=False`` with a reason.
@@ -573,18 +691,14 @@ def fit_followed_row(
         # is calibrated on the whole window (tested at every window, a 1.5 m window's O row
         # failed it and its line took the next window's cells off the arc: 320x240 O frame
         # of tests/rows/test_follow.py, ψ error 3.1° → 12.9°)
-        coef, row_ids, per_row, lattice, _ = _joint_fit(sel, k, degree, config,
-                                                        with_t=False)
-        polys = [_row_polynomial(coef, row_ids, per_row, lattice, degree, int(kk))
-                 for kk in k_of_peak]
-        predicted = np.stack([np.polyval(p, y) for p in polys], axis=1)
+        fit = _joint_fit(sel, k, degree, config, with_t=False)
+        predicted = np.stack([_row_x(fit, int(kk), y) for kk in k_of_peak], axis=1)
         reach += config.window_growth_m
-    coef, row_ids, per_row, lattice, degree = _selected_fit(sel, k, degree, config)
-    polys = [_row_polynomial(coef, row_ids, per_row, lattice, degree, int(kk))
-             for kk in k_of_peak]
-    coeffs = polys[int(np.flatnonzero(k_of_peak == 0)[0])]
-    d1 = float(np.polyval(np.polyder(coeffs), 0.0)) if coeffs.size > 1 else 0.0
-    d2 = float(np.polyval(np.polyder(coeffs, 2), 0.0)) if coeffs.size > 2 else 0.0
+    fit = _selected_fit(sel, k, degree, config)
+    # the followed row as a polynomial in y − y_ref over the cells and the reference point
+    span = (min(float(sel[:, 1].min()), 0.0), max(float(sel[:, 1].max()), 0.0))
+    coeffs = _row_polynomial(fit, 0, span)
+    x0, d1, curvature = _row_geometry(fit, 0)
     row_cells = sel[on_row].copy()
     row_cells[:, 1] += y_ref_m
     fitted = sel.copy()
@@ -592,8 +706,8 @@ def fit_followed_row(
     return FollowedRow(
         ok=True,
         psi_deg=float(rad_to_deg(math.atan(d1))),
-        e_m=float(x_ref_m - np.polyval(coeffs, 0.0)),
-        curvature_per_m=d2 / (1.0 + d1 * d1) ** 1.5,
+        e_m=float(x_ref_m - x0),
+        curvature_per_m=curvature,
         y_ref_m=y_ref_m,
         coeffs=coeffs,
         cells_m=row_cells,
