@@ -21,10 +21,11 @@
 
 1b. Stem estimators on the crops the pipeline found (shipped classifier): image centroid,
    footprint centroid, height-weighted footprint, crown top (footprint centroid of the
-   highest 15 / 30 / 50 % of points; 30 % is the default stem_from=canopy_top), the top
-   30 % with the view's cut modelled (stems.truncated_crown_stems, the default for crowns
-   the view cuts), wavelet peak at the canopy scale; per growth bin, plants cut by the
-   view apart. --stem-truncation off: the image centroid for crowns the view cuts.
+   highest 15 / 30 / 50 % of points), the top 30 % with the view's cut modelled
+   (stems.truncated_crown_stems), the default (the top stem_top_share = 50 % weighed by
+   height^stem_height_power = 3, view's cut modelled), wavelet peak at the canopy scale;
+   per growth bin, plants cut by the view apart. --stem-truncation off: the image centroid
+   for crowns the view cuts.
 
 1c. What limits the stems (limits): the view-truncated crown stem with each crop's true
    visible pixels as its plant (no segmentation, classification or grouping error), plants
@@ -218,7 +219,7 @@ def _majority_crop(instances: np.ndarray, n_crop: int) -> int:
 # --- 1b. stem estimators -----------------------------------------------------------------
 STEM_ESTIMATORS = ("image centroid", "footprint", "height-weighted", "crown top 15 %",
                    "crown top 30 %", "crown top 50 %", "crown 30 %, view-truncated",
-                   "wavelet peak (canopy scale)")
+                   "crown default, view-trunc.", "wavelet peak (canopy scale)")
 
 
 def stem_estimators(scenes_per_cell: int, crops: list[str]) -> None:
@@ -247,10 +248,17 @@ def stem_estimators(scenes_per_cell: int, crops: list[str]) -> None:
                     hmap = above_ground_map(seg.height_m, seg.vegetation)
                     edge = pipe._view_edge(r.labels.shape)
                     pixel_m = g.camera_height_m / cam.fx
-                    # the shipped default: top 30 % with the view's cut modelled
+                    # top 30 % with the view's cut modelled (the default before
+                    # stem_height_power), and the default: stem_top_share, stem_height_power
+                    xcfg = pipe.config.extraction
                     trunc_g, _ = truncated_crown_stems(
                         r.labels, cloud.xyz, cloud.valid, len(r.plants), g, cam, 0.3,
                         *pipe._view_distance(r.labels.shape))
+                    default_g, _ = truncated_crown_stems(
+                        r.labels, cloud.xyz, cloud.valid, len(r.plants), g, cam,
+                        xcfg.stem_top_share, *pipe._view_distance(r.labels.shape),
+                        xcfg.stem_truncation_reach_sigmas,
+                        height_power=xcfg.stem_height_power)
                     for p in r.crops:
                         m = r.labels == p.plant_id
                         j = _majority_crop(tr.plant_instances[m], n_crop)
@@ -276,6 +284,7 @@ def stem_estimators(scenes_per_cell: int, crops: list[str]) -> None:
                         v, u = np.unravel_index(np.argmax(np.where(m, resp[0], -np.inf)),
                                                 m.shape)
                         est["crown 30 %, view-truncated"] = trunc_g[p.plant_id - 1, :2]
+                        est["crown default, view-trunc."] = default_g[p.plant_id - 1, :2]
                         est["wavelet peak (canopy scale)"] = stems_to_ground(
                             np.array([[u, v]]), cam, g)[0, :2]
                         cut = bool((m & edge).any())
@@ -331,7 +340,8 @@ def stem_limits(scenes_per_cell: int, crops: list[str]) -> None:
                     truth = stems_to_ground(np.nan_to_num(tr.stem_pixels), cam, g)[:, :2]
                     est, _ = truncated_crown_stems(
                         lab, cloud.xyz, cloud.valid, n_crop, g, cam, cfg.stem_top_share,
-                        *pipe._view_distance(lab.shape), cfg.stem_truncation_reach_sigmas)
+                        *pipe._view_distance(lab.shape), cfg.stem_truncation_reach_sigmas,
+                        height_power=cfg.stem_height_power)
                     edge = pipe._view_edge(lab.shape)
                     T_camera_ground = np.linalg.inv(g.T_ground_camera)
                     pixel_m = g.camera_height_m / cam.fx

@@ -219,3 +219,48 @@ def test_view_distance_and_truncated_fit_degenerate_and_bad():
     with pytest.raises(InputError, match="grid"):
         truncated_crown_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA, 0.3,
                               d[:10], o)
+
+
+def _crown_and_leaf(camera_height_m=0.95):
+    """Nadir camera over level soil; a plant under the image centre: a young crown (radius
+    25 mm, 0.15 m high) over the stem and one older leaf (40-110 mm out along +x, 60 mm
+    wide, 0.10 m high) on one side: depth and labels (1 = plant)."""
+    rays = CAMERA.ray_grid()
+    depth = np.full(CAMERA.shape, camera_height_m, np.float32)
+    z_leaf, z_crown = camera_height_m - 0.10, camera_height_m - 0.15
+    x, y = rays[..., 0] * z_leaf, rays[..., 1] * z_leaf
+    leaf = (x > 0.04) & (x < 0.11) & (np.abs(y) < 0.03)
+    depth[leaf] = z_leaf
+    crown = np.hypot(rays[..., 0] * z_crown, rays[..., 1] * z_crown) < 0.025
+    depth[crown] = z_crown
+    return depth, (leaf | crown).astype(np.int32)
+
+
+def test_height_power_pulls_the_stem_to_the_highest_leaves():
+    depth, labels = _crown_and_leaf()
+    cloud = Cloud.from_depth(depth, CAMERA)
+    ground = fit_ground(cloud)
+    assert ground.ok
+    true_g = stems_to_ground(np.array([[CAMERA.cx, CAMERA.cy]]), CAMERA, ground)[0, :2]
+    plain, _ = canopy_top_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA, 1.0)
+    powered, px = canopy_top_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA, 1.0,
+                                   height_power=3.0)
+    plain_mm = 1e3 * np.linalg.norm(plain[0, :2] - true_g)
+    powered_mm = 1e3 * np.linalg.norm(powered[0, :2] - true_g)
+    # the leaf holds more points than the crown: the plain centroid sits out on it; weighed
+    # by height³ the crown (1.5× higher, 3.4× the weight per point) pulls the stem back
+    assert plain_mm > 30.0 and powered_mm < 0.65 * plain_mm
+    np.testing.assert_allclose(stems_to_ground(px, CAMERA, ground)[0, :2], powered[0, :2],
+                               atol=1e-6)
+    # same weights in the truncated fit: a crown far from the view's edge keeps the centroid
+    d, o = view_distance(np.ones(CAMERA.shape, bool))
+    fit, _ = truncated_crown_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA, 1.0,
+                                   d, o, height_power=3.0)
+    np.testing.assert_allclose(fit, powered, atol=1e-9)
+    zero, _ = canopy_top_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA, 1.0,
+                               height_power=0.0)
+    np.testing.assert_allclose(zero, plain, atol=1e-12)
+    for bad in (-1.0, float("nan")):
+        with pytest.raises(InputError, match="height_power"):
+            canopy_top_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA, 1.0,
+                             height_power=bad)

@@ -198,10 +198,23 @@ class ExtractionConfig(StageConfig):
         "peak at the canopy scale 13.2; see benchmarks/bench_weeding.py stems)",
     )
     stem_top_share: float = Field(
-        0.3, gt=0, le=1,
+        0.5, gt=0, le=1,
         description="canopy_top stems: share of each plant's points, highest above the "
-        "ground, whose footprint centroid is the stem (ratio; 0.15 / 0.3 / 0.5 gave lettuce "
-        "6.2 / 4.0 / 5.2 mm on 10 synthetic beds)",
+        "ground, whose (height-weighted, stem_height_power) footprint centroid is the stem "
+        "(ratio; unweighted, 0.15 / 0.3 / 0.5 gave lettuce 6.2 / 4.0 / 5.2 mm on 10 "
+        "synthetic beds; chosen with stem_height_power, see there)",
+    )
+    stem_height_power: float = Field(
+        3.0, ge=0,
+        description="canopy_top stems: each point of the top share also weighs its height "
+        "above the ground (floored at 1 mm) to this power, so the youngest, highest leaves, "
+        "nearest the stem, count most and the ring of older leaf peaks around them less; 0 "
+        "= the plain footprint centroid of the top share. Chosen with stem_top_share on "
+        "synthetic training beds (seeds 940 000+, shipped classifier, view-truncated fit): "
+        "broccoli (100 beds) / lettuce (50) stem MAE 17.8 / 7.1 mm at top 30 %, power 0 "
+        "(the former default); top 50 %, power 3: 15.0 / 6.5; top 100 %, power 4: 14.5 / "
+        "7.0. On the 20 evaluation beds per crop (benchmarks/bench_weeding.py): broccoli "
+        "15.3 -> 12.4 mm, lettuce 6.8 -> 6.7 mm",
     )
     view_edge_px: int = Field(
         3, ge=0, description="footprint stems: a plant with pixels within this of the image "
@@ -243,7 +256,12 @@ class ExtractionConfig(StageConfig):
     )
     crown_iterations: int = Field(
         2, ge=0, description="crown regrouping: times each crown seed moves to the centroid "
-        "of the highest stem_top_share of its pixels before the final assignment",
+        "of the highest crown_top_share of its pixels before the final assignment",
+    )
+    crown_top_share: float = Field(
+        0.3, gt=0, le=1,
+        description="crown regrouping: share of the pixels nearest a crown seed, highest "
+        "first, whose centroid the seed moves to (ratio)",
     )
     crown_reach_m: float = Field(
         0.3, gt=0, description="crop pixels farther than this from every crown keep their "

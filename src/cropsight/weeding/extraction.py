@@ -331,7 +331,7 @@ def regroup_at_crowns(
     ``crown_height_share`` of the highest crown within ``crown_share_reach_ratio`` times that
     distance (an outer
     leaf's bulge is about half the plant's height). Each seed then moves
-    ``crown_iterations`` times to the centroid of the highest ``stem_top_share`` of the
+    ``crown_iterations`` times to the centroid of the highest ``crown_top_share`` of the
     pixels nearest to it (seeds that come closer than the separation merge). Every grouped
     pixel within
     ``crown_reach_m`` of a crown joins its nearest crown, and so do the other pixels of a
@@ -388,7 +388,7 @@ def regroup_at_crowns(
     crown, dist = _nearest_seed(seeds, (gh, gw))
     for _ in range(cfg.crown_iterations):  # seeds move to the crown of their pixels
         seeds = _crown_centres(crown, coarse, cmask & (dist <= reach), seeds.shape[0],
-                               cfg.stem_top_share, seeds)
+                               cfg.crown_top_share, seeds)
         # seeds that converged closer than the separation are one crown (the first, higher)
         d = np.hypot(*(seeds[:, None, :] - seeds[None, :, :]).transpose(2, 0, 1))
         close = np.triu(d < sep, 1).any(axis=0)

@@ -232,10 +232,12 @@ class WeedingPipeline:
                 foot_g, foot_px = truncated_crown_stems(
                     lab, cloud.xyz, cloud.valid, k, ground, camera,
                     cfg.extraction.stem_top_share, dist, out,
-                    cfg.extraction.stem_truncation_reach_sigmas)
+                    cfg.extraction.stem_truncation_reach_sigmas,
+                    height_power=cfg.extraction.stem_height_power)
             else:
                 foot_g, foot_px = canopy_top_stems(lab, cloud.xyz, cloud.valid, k, ground,
-                                                   camera, cfg.extraction.stem_top_share)
+                                                   camera, cfg.extraction.stem_top_share,
+                                                   cfg.extraction.stem_height_power)
             # a plant cut by the edge of the view has a footprint centroid pulled inward;
             # its image centroid (whose parallax points outward) is the better estimate,
             # unless the crown fit took the cut into account

@@ -81,14 +81,16 @@ def footprint_stems(
 
 def canopy_top_stems(
     labels: np.ndarray, xyz_camera: np.ndarray, valid: np.ndarray, count: int,
-    ground: GroundFit, camera: Intrinsics, top_share: float,
+    ground: GroundFit, camera: Intrinsics, top_share: float, height_power: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Stems under the top of each plant: the footprint centroid of its highest points.
 
     Args:
         labels: (H, W) int32 plant k + 1 (0 = none); xyz_camera: (H, W, 3) float32 m;
         valid: (H, W) bool; count: K plants; ground: a successful fit; camera: intrinsics;
-        top_share: share (0, 1] of each plant's points, highest above the plane, that count.
+        top_share: share (0, 1] of each plant's points, highest above the plane, that count;
+        height_power: each kept point also weighs its height above the plane to this power
+            (heights floored at 1 mm; 0 = not at all), so the highest leaves count most.
 
     A rosette's youngest leaves stand highest and closest to the stem, so the crown of the
     canopy sits over the stem while the long, low outer leaves (and the side the camera
@@ -98,16 +100,19 @@ def canopy_top_stems(
     pixels (u, v); NaN for a plant without a valid point.
     """
     T, ids, g, w, _, _ = _top_points(labels, xyz_camera, valid, count, ground, top_share,
-                                     "canopy_top_stems")
+                                     "canopy_top_stems", height_power)
     stems_g = _weighted_centres(ids, g, w, count)
     return stems_g, _ground_to_pixels(stems_g, T, camera)
 
 
-def _top_points(labels, xyz_camera, valid, count, ground, top_share, caller):
+def _top_points(labels, xyz_camera, valid, count, ground, top_share, caller, height_power=0.0):
     """The highest ``top_share`` of each plant's valid points: T_ground_camera (4, 4) and,
-    per point, plant id, ground-frame xyz (m), weight (pixel ground area ∝ z²), row, col."""
+    per point, plant id, ground-frame xyz (m), weight (pixel ground area ∝ z², times the
+    height above the plane, floored at 1 mm, to ``height_power``), row, col."""
     if not 0 < top_share <= 1:
         raise InputError(f"top_share must be in (0, 1], got {top_share}")
+    if not (math.isfinite(height_power) and height_power >= 0):
+        raise InputError(f"height_power must be finite and >= 0, got {height_power}")
     if not ground.ok or ground.T_ground_camera is None:
         raise InputError(f"{caller} needs a successful ground fit")
     if labels.shape != valid.shape or xyz_camera.shape != labels.shape + (3,):
@@ -126,7 +131,13 @@ def _top_points(labels, xyz_camera, valid, count, ground, top_share, caller):
     rank = np.empty(ids.size, np.int64)
     rank[order] = np.arange(ids.size) - start[ids[order]]
     keep = rank >= np.floor((1.0 - top_share) * n[ids])
-    return T, ids[keep], g[keep], p[keep, 2] * p[keep, 2], rr[keep], cc[keep]
+    w = p[keep, 2] * p[keep, 2]
+    if height_power:
+        w = w * np.maximum(g[keep, 2], _HEIGHT_FLOOR_M) ** height_power
+    return T, ids[keep], g[keep], w, rr[keep], cc[keep]
+
+
+_HEIGHT_FLOOR_M = 1e-3  # height weights: points at or below the plane count as 1 mm high
 
 
 def _weighted_centres(ids: np.ndarray, g: np.ndarray, w: np.ndarray, count: int) -> np.ndarray:
@@ -168,7 +179,7 @@ def truncated_crown_stems(
     labels: np.ndarray, xyz_camera: np.ndarray, valid: np.ndarray, count: int,
     ground: GroundFit, camera: Intrinsics, top_share: float,
     view_dist_px: np.ndarray, view_out: np.ndarray, reach_sigmas: float = 3.0,
-    iterations: int = 16,
+    iterations: int = 16, height_power: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Crown stems (:func:`canopy_top_stems`) that account for the view cutting the crown.
 
@@ -179,7 +190,8 @@ def truncated_crown_stems(
         reach_sigmas: plants whose crown comes closer to the edge than this × its spread
             get the truncated fit (the others keep the plain centroid, which it equals
             there); iterations: safeguarded Newton steps of the fit (a step that leaves the
-            bracket of the root is a bisection: 16 leave under 0.05 mm).
+            bracket of the root is a bisection: 16 leave under 0.05 mm);
+        height_power: as for :func:`canopy_top_stems` (the points' weights in the fit).
 
     A crown near the edge of the view is only seen on its inner side: a point at height z
     is in view only up to the edge of the view at z, which for a tall plant near the image
@@ -198,7 +210,7 @@ def truncated_crown_stems(
         raise InputError(f"view distance {view_dist_px.shape} and direction {view_out.shape} "
                          f"must describe the labels' (H, W) = {labels.shape} grid")
     T, ids, g, w, rr, cc = _top_points(labels, xyz_camera, valid, count, ground, top_share,
-                                       "truncated_crown_stems")
+                                       "truncated_crown_stems", height_power)
     stems_g = _weighted_centres(ids, g, w, count)
     if ids.size == 0:
         return stems_g, _ground_to_pixels(stems_g, T, camera)
