@@ -258,6 +258,13 @@ class ExtractionConfig(StageConfig):
         2, ge=0, description="crown regrouping: times each crown seed moves to the centroid "
         "of the highest crown_top_share of its pixels before the final assignment",
     )
+    crown_row_join: bool = Field(
+        True,
+        description="after the crown regrouping, a crown off every row fitted to the "
+        "crowns' stems (planting prior, when enabled) joins the nearest on-row crown of its "
+        "vegetation component: a tall rosette's outer leaf bulge, not a plant "
+        "(pipeline.off_row_crowns_join)",
+    )
     crown_top_share: float = Field(
         0.3, gt=0, le=1,
         description="crown regrouping: share of the pixels nearest a crown seed, highest "

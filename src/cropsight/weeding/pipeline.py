@@ -15,7 +15,7 @@ from cropsight.errors import ConfigError, InputError
 from cropsight.threads import threads_limit
 from cropsight.vision.colour_logistic import ColourLogisticModel
 from cropsight.vision.indices import check_rgb
-from cropsight.weeding.config import WeedingConfig
+from cropsight.weeding.config import PlantingPriorConfig, WeedingConfig
 from cropsight.weeding.extraction import above_ground_map, extract_plants, regroup_at_crowns
 from cropsight.weeding.planting import fit_crop_rows
 from cropsight.weeding.preprocess import prefilter_depth, register_colour_to_depth
@@ -30,7 +30,8 @@ from cropsight.weeding.stems import (
     view_distance,
 )
 
-__all__ = ["WeedingPipeline", "process_weeding", "merge_crop_pieces", "crops_touch"]
+__all__ = ["WeedingPipeline", "process_weeding", "merge_crop_pieces", "crops_touch",
+           "off_row_crowns_join"]
 
 _M_TO_MM = 1000.0
 
@@ -196,6 +197,22 @@ class WeedingPipeline:
                 origin = origin[source]
                 stems_px = np.where(crowns[:, None], _image_centroids(lab, k),
                                     stems_px[source])
+                if cfg.planting.enabled and cfg.extraction.crown_row_join:
+                    owner = off_row_crowns_join(
+                        lab, ext.components, n_crowns, canopy_top_stems(
+                            lab, cloud.xyz, cloud.valid, k, ground, camera,
+                            cfg.extraction.stem_top_share,
+                            cfg.extraction.stem_height_power)[0], cfg.planting)
+                    seed, group = np.unique(owner, return_inverse=True)
+                    if seed.size < k:  # off-row crowns joined an on-row one
+                        lab = np.concatenate([[0], group + 1]).astype(np.int32)[lab]
+                        joined = np.bincount(group) > 1
+                        features = _merged_features(features, group, seed)
+                        prob, leaf_counts, k = prob[seed], features.leaf_counts, seed.size
+                        refined = refined[seed] & ~joined
+                        origin = origin[seed]
+                        stems_px = np.where(joined[:, None], _image_centroids(lab, k),
+                                            stems_px[seed])
             elif spacing is not None:
                 owner = merge_crop_pieces(
                     stems_to_ground(stems_px, camera, ground), np.bincount(
@@ -315,6 +332,57 @@ def crops_touch(labels: np.ndarray, components: np.ndarray, is_crop: np.ndarray,
     c = plant_comp[idx + 1]
     d = np.hypot(*(stems_g[idx, None, :2] - stems_g[None, idx, :2]).transpose(2, 0, 1))
     return bool(np.any((c[:, None] == c[None, :]) & (d >= spacing_m)))
+
+
+def off_row_crowns_join(labels: np.ndarray, components: np.ndarray, n_crowns: int,
+                        stems_ground_m: np.ndarray, planting: PlantingPriorConfig
+                        ) -> np.ndarray:
+    """(K,) index of the plant each plant joins (itself when it stays): a crown off every
+    row fitted to the crowns' stems joins the nearest on-row crown of its vegetation
+    component.
+
+    Args:
+        labels: (H, W) int32 plant k + 1 (0 = none), K plants, the first ``n_crowns`` of
+        them crowns (:func:`~cropsight.weeding.extraction.regroup_at_crowns`);
+        components: (H, W) int32 connected vegetation components; stems_ground_m: (K, 3)
+        ground-frame stems, m (NaN = none); planting: the row fit.
+
+    Crops stand on rows, so a crown seed off the row in a canopy that touches on-row crowns
+    is a leaf bulge of one of them (a tall broccoli's outer leaves, 23-27 DAT), not a plant;
+    the planting prior would call it a weed and drop its leaves from their plant. A crown
+    alone in its component stays (a weed the classifier took for a crop: the prior rejects
+    it later). Without rows (fewer than ``min_row_crops`` crowns on a line) nothing joins.
+    """
+    if labels.shape != components.shape:
+        raise InputError(f"labels {labels.shape} and components {components.shape} must "
+                         "match")
+    stems_g = np.asarray(stems_ground_m, np.float64)
+    k = stems_g.shape[0]
+    if stems_g.ndim != 2 or stems_g.shape[1] < 2 or not 0 <= n_crowns <= k:
+        raise InputError(f"stems must be (K, 2 or 3) ground m with n_crowns <= K, got "
+                         f"{stems_g.shape} and {n_crowns}")
+    owner = np.arange(k)
+    if n_crowns < planting.min_row_crops:
+        return owner
+    rows = fit_crop_rows(stems_g[:n_crowns, :2], planting)
+    on = rows.on_row & np.isfinite(stems_g[:n_crowns, :2]).all(axis=1)
+    if rows.count == 0 or on.all() or not on.any():
+        return owner
+    # each crown's component: the one holding most of its pixels
+    sel = (labels > 0) & (labels <= n_crowns) & (components > 0)
+    pairs = np.stack([labels[sel], components[sel]], axis=1)
+    uniq, counts = np.unique(pairs, axis=0, return_counts=True)
+    comp = np.zeros(n_crowns + 1, np.int64)
+    best = np.zeros(n_crowns + 1, np.int64)
+    for (pid, c), n in zip(uniq, counts, strict=True):
+        if n > best[pid]:
+            best[pid], comp[pid] = n, c
+    on_idx = np.flatnonzero(on)
+    for i in np.flatnonzero(~on):
+        same = on_idx[comp[on_idx + 1] == comp[i + 1]] if comp[i + 1] > 0 else on_idx[:0]
+        if same.size and np.isfinite(stems_g[i, :2]).all():
+            owner[i] = same[np.argmin(np.hypot(*(stems_g[same, :2] - stems_g[i, :2]).T))]
+    return owner
 
 
 def merge_crop_pieces(stems_ground_m: np.ndarray, area_px: np.ndarray, is_crop: np.ndarray,
