@@ -78,7 +78,7 @@ from cropsight.weeding import (
     scene_training_set,
     stems_to_ground,
 )
-from cropsight.weeding.stems import truncated_crown_stems
+from cropsight.weeding.stems import crown_spreads, truncated_crown_stems
 
 DATA = Path(os.environ.get("CROPSIGHT_DATA",
                           Path(__file__).resolve().parents[2] / "shared" / "data"))
@@ -338,11 +338,21 @@ def stem_limits(scenes_per_cell: int, crops: list[str]) -> None:
                     lab = np.where((inst >= 1) & (inst <= n_crop), inst, 0).astype(np.int32)
                     in_view = np.isfinite(tr.stem_pixels).all(axis=1)
                     truth = stems_to_ground(np.nan_to_num(tr.stem_pixels), cam, g)[:, :2]
+                    edge = pipe._view_edge(lab.shape)
+                    floor = None
+                    if cfg.stem_spread_from_whole:  # as the pipeline: σ ≥ the whole crops'
+                        touches = np.zeros(n_crop + 1, bool)
+                        touches[np.unique(lab[edge])] = True
+                        cut_j = touches[1:]
+                        spread = crown_spreads(lab, cloud.xyz, cloud.valid, n_crop, g,
+                                               cfg.stem_top_share, cfg.stem_height_power)
+                        ref = spread[~cut_j & np.isfinite(spread)]
+                        if ref.size:
+                            floor = np.where(cut_j, float(np.median(ref)), 0.0)
                     est, _ = truncated_crown_stems(
                         lab, cloud.xyz, cloud.valid, n_crop, g, cam, cfg.stem_top_share,
                         *pipe._view_distance(lab.shape), cfg.stem_truncation_reach_sigmas,
-                        height_power=cfg.stem_height_power)
-                    edge = pipe._view_edge(lab.shape)
+                        height_power=cfg.stem_height_power, spread_floor_m=floor)
                     T_camera_ground = np.linalg.inv(g.T_ground_camera)
                     pixel_m = g.camera_height_m / cam.fx
                     for j in range(n_crop):

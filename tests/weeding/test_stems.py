@@ -11,6 +11,7 @@ from cropsight.errors import InputError
 from cropsight.weeding.config import ToolConfig
 from cropsight.weeding.stems import (
     canopy_top_stems,
+    crown_spreads,
     footprint_stems,
     ground_to_tool,
     irls_centre,
@@ -264,3 +265,34 @@ def test_height_power_pulls_the_stem_to_the_highest_leaves():
         with pytest.raises(InputError, match="height_power"):
             canopy_top_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA, 1.0,
                              height_power=bad)
+
+
+def test_crown_spread_floor_for_a_crown_cut_past_its_middle():
+    dist, out = view_distance(np.ones(CAMERA.shape, bool))
+    depth, labels, _ = _cut_crown(CAMERA.cy)
+    cloud = Cloud.from_depth(depth, CAMERA)
+    ground = fit_ground(cloud)
+    whole = crown_spreads(labels, cloud.xyz, cloud.valid, 1, ground, 1.0)
+    np.testing.assert_allclose(whole, [0.025], rtol=0.03)  # a 50 mm disc: σ = R / 2
+    # the crown's middle lies beyond the image border at its height: what is seen is a
+    # narrow cap, whose spread along the edge is well under the crown's
+    depth, labels, stem_v = _cut_crown(CAMERA.height + 10.0)
+    cloud = Cloud.from_depth(depth, CAMERA)
+    ground = fit_ground(cloud)
+    true_g = stems_to_ground(np.array([[CAMERA.cx, stem_v]]), CAMERA, ground)[0, :2]
+    assert crown_spreads(labels, cloud.xyz, cloud.valid, 1, ground, 1.0)[0] < 0.7 * whole[0]
+    plain, _ = truncated_crown_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA, 1.0,
+                                     dist, out)
+    floored, _ = truncated_crown_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA,
+                                       1.0, dist, out, spread_floor_m=whole)
+    plain_mm = 1e3 * np.linalg.norm(plain[0, :2] - true_g)
+    floored_mm = 1e3 * np.linalg.norm(floored[0, :2] - true_g)
+    assert floored_mm < 1.5 and floored_mm < 0.5 * plain_mm
+    unset, _ = truncated_crown_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA, 1.0,
+                                     dist, out, spread_floor_m=np.array([np.nan]))
+    np.testing.assert_allclose(unset, plain, atol=1e-12)  # NaN: no floor
+    with pytest.raises(InputError, match="one σ per plant"):
+        truncated_crown_stems(labels, cloud.xyz, cloud.valid, 1, ground, CAMERA, 1.0, dist,
+                              out, spread_floor_m=np.ones(2))
+    assert np.isnan(crown_spreads(labels, cloud.xyz, np.zeros_like(cloud.valid), 1, ground,
+                                  1.0)).all()

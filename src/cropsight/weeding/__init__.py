@@ -53,6 +53,7 @@ from cropsight.weeding.segmentation import Segmentation, segment_vegetation
 from cropsight.weeding.stems import (
     IrlsCentre,
     canopy_top_stems,
+    crown_spreads,
     footprint_stems,
     ground_to_tool,
     irls_centre,
@@ -101,6 +102,7 @@ __all__ = [
     "VeinBranches", "ridge_strength", "vein_branches", "PrimaryVeins", "primary_veins",
     "leaf_axes",
     "footprint_stems", "canopy_top_stems", "truncated_crown_stems", "view_distance",
+    "crown_spreads",
     "regroup_at_crowns", "PlantingPriorConfig",
     "CropRows", "fit_crop_rows", "DEFAULT_CROPS", "default_classifier",
     "save_classifier",

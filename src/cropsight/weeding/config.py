@@ -230,6 +230,14 @@ class ExtractionConfig(StageConfig):
         "crop, shipped classifier, crops cut by the view: broccoli 37.7 -> 21.8 mm, lettuce "
         "24.5 -> 11.6 mm; benchmarks/bench_weeding.py --stem-truncation)",
     )
+    stem_spread_from_whole: bool = Field(
+        True,
+        description="truncated crown fit of the crops the view cuts: their crown σ is at "
+        "least the median crown spread of the frame's crops seen whole (stems.crown_spreads;"
+        " crops of one bed grow alike): the inner side of a compact crown cut near its "
+        "middle is narrower along the edge than the crown, and the fit with that σ moved "
+        "the stem too little (needs a classifier)",
+    )
     stem_truncation_reach_sigmas: float = Field(
         3.0, gt=0,
         description="truncated crown fit: only crowns with points closer to the view's edge "

@@ -25,6 +25,7 @@ __all__ = [
     "canopy_top_stems",
     "view_distance",
     "truncated_crown_stems",
+    "crown_spreads",
     "stems_to_ground",
     "ground_to_tool",
     "segment_weights",
@@ -179,7 +180,7 @@ def truncated_crown_stems(
     labels: np.ndarray, xyz_camera: np.ndarray, valid: np.ndarray, count: int,
     ground: GroundFit, camera: Intrinsics, top_share: float,
     view_dist_px: np.ndarray, view_out: np.ndarray, reach_sigmas: float = 3.0,
-    iterations: int = 16, height_power: float = 0.0,
+    iterations: int = 16, height_power: float = 0.0, spread_floor_m: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Crown stems (:func:`canopy_top_stems`) that account for the view cutting the crown.
 
@@ -191,7 +192,12 @@ def truncated_crown_stems(
             get the truncated fit (the others keep the plain centroid, which it equals
             there); iterations: safeguarded Newton steps of the fit (a step that leaves the
             bracket of the root is a bisection: 16 leave under 0.05 mm);
-        height_power: as for :func:`canopy_top_stems` (the points' weights in the fit).
+        height_power: as for :func:`canopy_top_stems` (the points' weights in the fit);
+        spread_floor_m: (K,) least σ of each plant's crown, m (NaN or 0 = none): a crown
+            that the view cuts near its middle shows only its narrow inner side, whose
+            spread along the edge is less than the crown's (a compact crown is no normal),
+            and with too small a σ the fit moves the stem too little; see
+            :func:`crown_spreads` for the spread of the plants seen whole.
 
     A crown near the edge of the view is only seen on its inner side: a point at height z
     is in view only up to the edge of the view at z, which for a tall plant near the image
@@ -248,6 +254,12 @@ def truncated_crown_stems(
     xt = d[:, 1] * n_pt[:, 0] - d[:, 0] * n_pt[:, 1]
     with np.errstate(invalid="ignore", divide="ignore"):
         sigma = np.sqrt(np.bincount(ids, w * xt * xt, m) / total)
+    if spread_floor_m is not None:
+        floor = np.asarray(spread_floor_m, np.float64).ravel()
+        if floor.size != count:
+            raise InputError(f"spread_floor_m must hold one σ per plant ({count}), got "
+                             f"{floor.size}")
+        sigma = np.fmax(sigma, np.concatenate([[0.0], np.where(floor > 0, floor, 0.0)]))
     ok = fit & (length > 0) & (sigma > 0)
     sig = np.where(ok, sigma, 1.0)[ids]
     b = xn + margin  # each point's truncation across the edge
@@ -273,6 +285,26 @@ def truncated_crown_stems(
     moved = ok[1:]
     stems_g[moved, :2] += shift[moved, None] * normal[1:][moved, :2]
     return stems_g, _ground_to_pixels(stems_g, T, camera)
+
+
+def crown_spreads(
+    labels: np.ndarray, xyz_camera: np.ndarray, valid: np.ndarray, count: int,
+    ground: GroundFit, top_share: float, height_power: float = 0.0,
+) -> np.ndarray:
+    """(K,) isotropic spread σ of each plant's crown on the ground, m (NaN without points):
+    the root of half the weighted mean squared distance of the crown points of
+    :func:`canopy_top_stems` (same ``top_share`` and ``height_power``) from their centroid.
+    """
+    _, ids, g, w, _, _ = _top_points(labels, xyz_camera, valid, count, ground, top_share,
+                                     "crown_spreads", height_power)
+    c = _weighted_centres(ids, g, w, count)
+    m = count + 1
+    centre = np.vstack([np.zeros((1, 3)), c])
+    d = g[:, :2] - centre[ids, :2]
+    total = np.bincount(ids, w, m)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.sqrt(np.bincount(ids, w * np.einsum("ij,ij->i", d, d), m) / total / 2)[1:]
+    return np.where(total[1:] > 0, out, np.nan)
 
 
 def _ground_to_pixels(stems_g: np.ndarray, T_ground_camera: np.ndarray, camera: Intrinsics
