@@ -35,3 +35,30 @@ def test_too_few_crops_or_nan_reject_nothing():
     assert fit_crop_rows(np.zeros((0, 2))).count == 0
     with pytest.raises(InputError, match="K, 2"):
         fit_crop_rows(np.zeros((3, 3)))
+
+
+def test_beyond_row_ends_marks_the_leaves_of_the_next_plant_out_of_view():
+    from cropsight.weeding.planting import beyond_row_ends
+
+    # ground grid 1 cm; crops on the row x = 0 every 0.3 m; the last one (stem y = 0.45)
+    # holds pixels out to y = 0.8: past the bisector (0.6) with the next plant (0.75)
+    y = np.arange(-0.605, 0.8, 0.01)  # no pixel on the bisector
+    x = np.arange(-0.1, 0.1, 0.01)
+    X, Y = np.meshgrid(x, y)
+    xy = np.stack([X, Y], axis=-1)
+    stems = np.array([[0.0, -0.45], [0.0, -0.15], [0.0, 0.15], [0.0, 0.45], [0.3, 0.0]])
+    labels = np.zeros(X.shape, np.int32)
+    for i, (_, sy) in enumerate(stems[:4]):
+        labels[np.abs(Y - sy) < 0.1] = i + 1
+    labels[Y >= 0.45] = 4
+    labels[0, 0] = 5  # a weed: never marked
+    xy[1, 1] = np.nan  # a pixel without depth: never marked
+    beyond = beyond_row_ends(labels, xy, stems, np.array([True] * 4 + [False]))
+    want = (labels == 4) & (Y > 0.6 + 1e-6)
+    assert want.sum() > 100
+    np.testing.assert_array_equal(beyond, want)
+    # fewer crops than a row needs: nothing
+    assert not beyond_row_ends(labels, xy, stems, np.array([True, True, False, False,
+                                                            False])).any()
+    with pytest.raises(InputError, match="do not match"):
+        beyond_row_ends(labels, xy[:, :5], stems, np.ones(5, bool))

@@ -238,6 +238,13 @@ class ExtractionConfig(StageConfig):
         "middle is narrower along the edge than the crown, and the fit with that σ moved "
         "the stem too little (needs a classifier)",
     )
+    stem_row_ends: bool = Field(
+        True,
+        description="stems of the first and last crop of each row in view (planting prior "
+        "rows, when enabled) leave out their pixels nearer to where the next plant stands "
+        "(a median stem gap beyond, planting.beyond_row_ends): the leaves of a neighbour "
+        "whose stem is out of view (needs a classifier)",
+    )
     stem_truncation_reach_sigmas: float = Field(
         3.0, gt=0,
         description="truncated crown fit: only crowns with points closer to the view's edge "

@@ -17,7 +17,7 @@ from cropsight.vision.colour_logistic import ColourLogisticModel
 from cropsight.vision.indices import check_rgb
 from cropsight.weeding.config import PlantingPriorConfig, WeedingConfig
 from cropsight.weeding.extraction import above_ground_map, extract_plants, regroup_at_crowns
-from cropsight.weeding.planting import fit_crop_rows
+from cropsight.weeding.planting import beyond_row_ends, fit_crop_rows
 from cropsight.weeding.preprocess import prefilter_depth, register_colour_to_depth
 from cropsight.weeding.result import Plant, WeedingResult
 from cropsight.weeding.segmentation import segment_vegetation
@@ -262,6 +262,23 @@ class WeedingPipeline:
                     cfg.extraction.stem_top_share, dist, out,
                     cfg.extraction.stem_truncation_reach_sigmas,
                     height_power=cfg.extraction.stem_height_power, spread_floor_m=floor)
+                if (cfg.extraction.stem_row_ends and cfg.planting.enabled
+                        and np.isfinite(prob).any()):
+                    # leaves of a neighbour past the row's end in view leave the end crop
+                    T = np.asarray(ground.T_ground_camera, np.float64)
+                    gxy = (cloud.xyz.reshape(-1, 3).astype(np.float64) @ T[:2, :3].T
+                           + T[:2, 3]).reshape(lab.shape + (2,))
+                    gxy[~cloud.valid] = np.nan
+                    beyond = beyond_row_ends(lab, gxy, foot_g[:, :2],
+                                             prob > cfg.classifier.crop_threshold,
+                                             cfg.planting)
+                    if beyond.any():
+                        foot_g, foot_px = truncated_crown_stems(
+                            np.where(beyond, 0, lab), cloud.xyz, cloud.valid, k, ground,
+                            camera, cfg.extraction.stem_top_share, dist, out,
+                            cfg.extraction.stem_truncation_reach_sigmas,
+                            height_power=cfg.extraction.stem_height_power,
+                            spread_floor_m=floor)
             else:
                 foot_g, foot_px = canopy_top_stems(lab, cloud.xyz, cloud.valid, k, ground,
                                                    camera, cfg.extraction.stem_top_share,

@@ -17,7 +17,7 @@ import numpy as np
 from cropsight.errors import InputError
 from cropsight.weeding.config import PlantingPriorConfig
 
-__all__ = ["CropRows", "fit_crop_rows"]
+__all__ = ["CropRows", "fit_crop_rows", "beyond_row_ends"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -95,3 +95,52 @@ def fit_crop_rows(stems_xy_m: np.ndarray, config: PlantingPriorConfig | None = N
     nearest = dist.min(axis=1)
     nearest[~finite] = np.inf
     return CropRows(P, D, row_of, nearest, nearest <= cfg.row_tolerance_m)
+
+
+def beyond_row_ends(labels: np.ndarray, ground_xy_m: np.ndarray, stems_xy_m: np.ndarray,
+                    is_crop: np.ndarray, config: PlantingPriorConfig | None = None
+                    ) -> np.ndarray:
+    """(H, W) bool: the pixels of each row's first and last crop that lie nearer to where
+    the row's next plant stands (one median stem gap beyond, along the row) than to the
+    crop's own stem: the leaves of a neighbour the view shows without its stem.
+
+    Args:
+        labels: (H, W) int32 plant k + 1 (0 = none), K plants; ground_xy_m: (H, W, 2)
+            ground-frame x, y of each pixel, m (NaN = none); stems_xy_m: (K, 2) stems, m;
+        is_crop: (K,) bool; config: the row fit (rows of at least ``min_row_crops``).
+
+    Crops stand on rows at a planting distance, so past the end of the row in view the
+    next plant stands a stem gap further on; where the end crop's canopy meets it, its
+    leaves join the end crop (no crown of their own is in view) and pull its stem outward.
+    """
+    cfg = config if config is not None else PlantingPriorConfig()
+    lab = np.asarray(labels)
+    xy = np.asarray(ground_xy_m, np.float64)
+    stems = np.asarray(stems_xy_m, np.float64)
+    crop = np.asarray(is_crop, bool)
+    if xy.shape != lab.shape + (2,) or stems.shape != (crop.size, 2):
+        raise InputError(f"labels {lab.shape}, pixel ground xy {xy.shape}, stems "
+                         f"{stems.shape} and is_crop {crop.shape} do not match")
+    out = np.zeros(lab.shape, bool)
+    idx = np.flatnonzero(crop & np.isfinite(stems).all(axis=1))
+    if idx.size < cfg.min_row_crops:
+        return out
+    rows = fit_crop_rows(stems[idx], cfg)
+    for r in range(rows.count):
+        members = idx[rows.row_of == r]
+        if members.size < cfg.min_row_crops:
+            continue
+        u = rows.directions[r]
+        t = (stems[members] - rows.points_m[r]) @ u
+        order = np.argsort(t)
+        gap = float(np.median(np.diff(t[order])))
+        if not gap > 0:
+            continue
+        for end, sign in ((members[order[0]], -1.0), (members[order[-1]], 1.0)):
+            nxt = stems[end] + sign * gap * u
+            on = lab == end + 1
+            p = xy[on]
+            with np.errstate(invalid="ignore"):
+                nearer = np.hypot(*(p - nxt).T) < np.hypot(*(p - stems[end]).T)
+            out[on] = nearer
+    return out
