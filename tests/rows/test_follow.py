@@ -290,3 +290,62 @@ def test_cell_history_rejects_bad_poses():
     up[:3, :3] = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]  # forward axis pointing up
     with pytest.raises(InputError, match="vertical"):
         hist.merge(np.zeros((0, 3)), up)
+
+
+def _plant_cells(centres, rng, jitter=0.03, radius=0.06):
+    """Cells of round plants (2 cm grid, within ``radius``) at ``centres`` (N, 2) each
+    jittered by ``jitter`` (m, x and y)."""
+    centres = centres + rng.normal(0.0, jitter, centres.shape)
+    g = np.arange(-radius, radius + 1e-9, 0.02)
+    dx, dy = (a.ravel() for a in np.meshgrid(g, g))
+    disc = np.hypot(dx, dy) <= radius
+    dx, dy = dx[disc], dy[disc]
+    xy = (centres[:, None, :] + np.stack([dx, dy], axis=1)[None]).reshape(-1, 2)
+    return np.column_stack([xy, np.full(xy.shape[0], 0.1)])
+
+
+def _ring_goal_error(cells, goal_circles, R, y_ref=-0.5):
+    """|distance from the circles' centre (R, 0) − R| of the goal (m)."""
+    row = fit_followed_row(cells, FollowConfig(window_near_m=-1.5, goal_circles=goal_circles),
+                           y_ref_m=y_ref)
+    gx, gy = row.goal_point_m(1.0, 0.0, local_width_m=1.0)
+    assert math.hypot(gx, gy - y_ref) == pytest.approx(1.0, abs=2e-3)
+    return abs(math.hypot(gx - R, gy) - R)
+
+
+def test_goal_on_concentric_circles_fitted_to_every_row():
+    # plants 0.25 m apart, jittered 3 cm, on five concentric circles (followed radius 4 m,
+    # centre to the right), −1 to 4.5 m along the row: the circles through every plant
+    # pin the goal better than the local window around it
+    R, spacing = 4.0, 0.75
+    errors = {False: [], True: []}
+    for seed in range(6):
+        rng = np.random.default_rng(seed)
+        centres = []
+        for k in range(-2, 3):
+            r = R - k * spacing
+            phi = (np.arange(-1.0, 4.5, 0.25) + rng.uniform(0, 0.25)) / r
+            centres.append(np.stack([R - r * np.cos(phi), r * np.sin(phi)], axis=1))
+        cells = _plant_cells(np.concatenate(centres), rng)
+        for flag in errors:
+            errors[flag].append(_ring_goal_error(cells, flag, R))
+    local, circles = np.mean(errors[False]), np.mean(errors[True])
+    # measured (6 fields): 4.7 mm local, 3.1 mm circles
+    assert circles < 0.8 * local
+
+
+def test_goal_circles_not_used_on_s_rows():
+    # five rows as sideways-shifted sines (S rows, 0.5 m amplitude, 8 m wavelength) across
+    # an inflection: circles do not fit them, the goal stays the local fit's
+    rng = np.random.default_rng(3)
+    y = np.arange(-1.0, 4.5, 0.25)
+    centres = np.concatenate([np.stack([k * 0.75 + 0.5 * np.sin(2 * np.pi * (y - 1.0) / 8.0),
+                                        y], axis=1) for k in range(-2, 3)])
+    cells = _plant_cells(centres, rng)
+    goals = []
+    for flag in (False, True):
+        row = fit_followed_row(cells, FollowConfig(window_near_m=-1.5, goal_circles=flag),
+                               y_ref_m=-0.5)
+        assert row.curved
+        goals.append(row.goal_point_m(1.0, 0.0, local_width_m=1.0))
+    assert goals[0] == goals[1]

@@ -312,6 +312,26 @@ class FollowConfig(StageConfig):
         "cells lie 2–4 cm toward the robot (measured on a bench_closedloop S field), unequally "
         "left and right; through the lattice that moves the followed row, flag",
     )
+    goal_circles: bool = Field(
+        True, description="the pure-pursuit goal (with steering.goal_local_width_m > 0) lies "
+        "on concentric circles fitted to every cell of the fitted rows (history and view) "
+        "where they fit better than sideways-shifted cubics (goal_circle_loss_ratio), on "
+        "curved rows only: O rows are concentric circles, and the plants of every row over "
+        "the few metres of history and view pin the followed row better than the local "
+        "window around the goal. bench_closedloop (6 + 6 runs) steering error S 1.19° -> "
+        "1.19°, O 1.35° -> 1.11°; |e| mean / max / SD S 2.04 / 5.00 / 1.26 -> 2.05 / 5.00 / "
+        "1.26 cm, O 1.28 / 5.31 / 1.11 -> 1.15 / 5.44 / 1.09 cm. CPU +2–4 ms on a curved "
+        "640x480 frame (straight rows skip it), flag",
+    )
+    goal_circle_loss_ratio: float = Field(
+        0.97, gt=0, description="the circles (4 parameters) are kept when their mean Tukey "
+        "loss is below this × the rival's (rows as sideways-shifted copies of a cubic with "
+        "slope and curvature changing across rows, 7 parameters) on the same cells. Loss "
+        "ratio, 5th–95th percentile over logged bench_closedloop steps (seeds 1001–1003): O "
+        "rows 0.93–1.01, S rows 0.95–1.09; replayed on the 6 + 6 logged runs, 0.96 and 0.98 "
+        "gave the S steering error of the local fit alone (1.19°) and O 1.35° -> 1.09–1.10°, "
+        "ratio",
+    )
     local_reassign_iterations: int = Field(
         2, ge=0, description="the joint local re-fit re-assigns every crop cell within 3σ "
         "of the goal to the nearest row of its own model this many times (the far part of "

@@ -68,6 +68,17 @@ CONIC_ITERATIONS = 6
 CONIC_TOLERANCE_M = 1e-3
 #: smallest horizontal length of a pose's forward axis (else it is not a ground vehicle)
 MIN_FORWARD_IN_PLANE = 0.5
+#: the concentric-circle goal: Gauss-Newton steps per fit, re-assignments of the cells, the
+#: smallest radius (m) and the largest distance from the local fit's goal (m, a gross-failure
+#: gate: a circle fitted across an S bend's inflection can collapse)
+CIRCLE_ITERATIONS = 4
+CIRCLE_REASSIGN = 2
+CIRCLE_MIN_RADIUS_M = 1.0
+CIRCLE_MAX_GOAL_SHIFT_M = 0.05
+#: the rival of the circles: rows as sideways-shifted copies of one cubic whose slope and
+#: curvature change linearly across the rows (k·y, k·y²), centred this far ahead (m)
+RIVAL_DEGREE = 3
+RIVAL_CENTRE_M = 1.5
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -93,6 +104,8 @@ class FollowedRow:
     fitted_cells_m: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 3)))
     fitted_rows: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, int))
     config: FollowConfig | None = None
+    #: the joint fit kept the rows' curvature (min_curvature_t)
+    curved: bool = False
 
     def centre_x_m(self, y_m: np.ndarray) -> np.ndarray:
         """x (m) of the fitted centre line at ground distances ``y_m`` (m)."""
@@ -126,7 +139,9 @@ class FollowedRow:
         """(x, y) (m, ground frame) of the first point of the centre curve ahead of the
         reference point (``x_ref_m``, ``y_ref_m``) at ``distance_m`` from it: pure
         pursuit's goal point, taken on the fitted curve itself (NaN when not ok); with
-        ``local_width_m`` > 0 on :meth:`local_coeffs` around the joint fit's goal."""
+        ``local_width_m`` > 0 on :meth:`local_coeffs` around the joint fit's goal, or, on
+        curved rows with ``config.goal_circles``, on concentric circles fitted to every
+        row's cells where they fit the rows (:func:`_concentric_goal`)."""
         if not self.ok or self.coeffs.size == 0:
             return math.nan, math.nan
         coeffs = self.coeffs
@@ -140,7 +155,13 @@ class FollowedRow:
             return float(np.polyval(coeffs, 0.0)), self.y_ref_m
         t = (distance_m - dist[j - 1]) / max(dist[j] - dist[j - 1], 1e-12)
         y = dy[j - 1] + t * (dy[j] - dy[j - 1])
-        return float(np.polyval(coeffs, y)), float(y + self.y_ref_m)
+        goal = float(np.polyval(coeffs, y)), float(y + self.y_ref_m)
+        if (local_width_m > 0 and self.curved and self.config is not None
+                and self.config.goal_circles and np.unique(self.fitted_rows).size >= 2):
+            ring = _concentric_goal(self, distance_m, x_ref_m, goal)
+            if ring is not None:
+                return ring
+        return goal
 
 
 def crop_ground_cells(
@@ -619,6 +640,122 @@ def _local_joint_fit(fitted: np.ndarray, rows: np.ndarray, cells: np.ndarray,
     return np.polyfit(y - y_ref_m, x, LOCAL_POLY_DEGREE)
 
 
+def _circles_fit(x: np.ndarray, y: np.ndarray, k: np.ndarray, w: np.ndarray,
+                 p: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """Concentric circles (cx, cy, R_0, Δ), row k of radius R_0 − kΔ, fitted to cells by
+    Gauss-Newton on the geometric (radial) residuals with Tukey weights of cut-off ``scale``
+    from ``p`` → (parameters, final robust weights × ``w``)."""
+    rob = np.ones_like(w)
+    for _ in range(CIRCLE_ITERATIONS):
+        dx, dy = x - p[0], y - p[1]
+        rr = np.maximum(np.hypot(dx, dy), 1e-9)
+        r = rr - (p[2] - k * p[3])
+        u = r / scale
+        rob = np.where(np.abs(u) < 1.0, (1.0 - u * u) ** 2, 0.0)
+        sw = np.sqrt(w * rob)
+        J = np.stack([-dx / rr, -dy / rr, -np.ones_like(x), k], axis=1) * sw[:, None]
+        if np.count_nonzero(sw) <= J.shape[1]:
+            break
+        step = np.linalg.lstsq(J.T @ J, -(J.T @ (r * sw)), rcond=None)[0]
+        p = p + step
+        if not np.isfinite(p).all() or float(np.abs(step).max()) < 1e-4:
+            break
+    return p, w * rob
+
+
+def _tukey_loss(r: np.ndarray, scale: float) -> float:
+    u = r / scale
+    return float(np.mean(np.where(np.abs(u) < 1.0, 1.0 - (1.0 - u * u) ** 3, 1.0)))
+
+
+def _rival_loss(x: np.ndarray, y: np.ndarray, k: np.ndarray, config: FollowConfig) -> float:
+    """Mean Tukey loss (IRLS) of the cells as sideways-shifted copies of one cubic, whose
+    slope and curvature change linearly across the rows (RIVAL_DEGREE)."""
+    v = y - RIVAL_CENTRE_M
+    A = np.stack([np.ones_like(v), k] + [v ** q for q in range(1, RIVAL_DEGREE + 1)]
+                 + [k * v, k * v * v], axis=1)
+    rob = np.ones_like(x)
+    r = x
+    for _ in range(config.robust_iterations + 2):
+        sw = np.sqrt(rob)
+        Aw = A * sw[:, None]
+        coef = np.linalg.lstsq(Aw.T @ Aw, Aw.T @ (x * sw), rcond=None)[0]
+        r = x - A @ coef
+        u = r / config.robust_scale_m
+        rob = np.where(np.abs(u) < 1.0, (1.0 - u * u) ** 2, 0.0)
+    return _tukey_loss(r, config.robust_scale_m)
+
+
+def _ring_goal(p: np.ndarray, x_ref: float, y_ref: float, distance_m: float,
+               near: tuple[float, float]) -> tuple[float, float] | None:
+    """The point of the circle (p[0], p[1], radius p[2]) at ``distance_m`` from the reference
+    point and ahead of it, the one nearer ``near``; None when they do not meet."""
+    cx, cy, R = p[0] - x_ref, p[1] - y_ref, p[2]
+    dd = math.hypot(cx, cy)
+    if dd == 0 or not abs(R - distance_m) <= dd <= R + distance_m:
+        return None
+    a = (distance_m ** 2 - R * R + dd * dd) / (2 * dd)
+    h = math.sqrt(max(distance_m ** 2 - a * a, 0.0))
+    mx, my = a * cx / dd, a * cy / dd
+    sols = [(mx + h * cy / dd, my - h * cx / dd), (mx - h * cy / dd, my + h * cx / dd)]
+    sols = [(sx + x_ref, sy + y_ref) for sx, sy in sols if sy > 0]
+    if not sols:
+        return None
+    gx, gy = min(sols, key=lambda q: math.hypot(q[0] - near[0], q[1] - near[1]))
+    return float(gx), float(gy)
+
+
+def _concentric_goal(row: FollowedRow, distance_m: float, x_ref_m: float,
+                     local_goal: tuple[float, float]) -> tuple[float, float] | None:
+    """Pure pursuit's goal on the followed row as one of concentric circles fitted to every
+    crop cell of the fitted rows (history and view, a few metres: many more plants than the
+    local window around the goal), or None where the circles do not fit the rows better
+    than sideways-shifted cubics (``config.goal_circle_loss_ratio``), fail or move the
+    goal by more than CIRCLE_MAX_GOAL_SHIFT_M from the local fit's.
+
+    The circles start from the algebraic (Kåsa) fit of x² + y² + D x + E y + F_k = 0 with
+    F_k quadratic in the row index k, then minimise the radial distances, row k of radius
+    R_0 − kΔ, re-assigning every cell to its nearest ring within ``band_half_width_m``."""
+    config = row.config
+    fc = row.fitted_cells_m
+    x, y, w = fc[:, 0], fc[:, 1], fc[:, 2]
+    k = row.fitted_rows.astype(np.float64)
+    A = np.stack([x, y, np.ones_like(x), k, k * k], axis=1)
+    sw = np.sqrt(w)
+    sol = np.linalg.lstsq(A * sw[:, None], -(x * x + y * y) * sw, rcond=None)[0]
+    cx, cy = -0.5 * sol[0], -0.5 * sol[1]
+    r2 = cx * cx + cy * cy - sol[2]
+    if not (np.isfinite(r2) and r2 > CIRCLE_MIN_RADIUS_M ** 2):
+        return None
+    p = np.array([cx, cy, math.sqrt(r2), sol[3] / (2.0 * math.sqrt(r2))])
+    ids = np.unique(row.fitted_rows).astype(np.float64)
+    cells = row.all_cells_m
+    scale = config.robust_scale_m
+    for it in range(CIRCLE_REASSIGN + 1):
+        p, _ = _circles_fit(x, y, k, w, p, scale)
+        if not (np.isfinite(p).all() and p[2] - np.abs(ids).max() * abs(p[3])
+                > CIRCLE_MIN_RADIUS_M):
+            return None
+        if it == CIRCLE_REASSIGN:
+            break
+        rr = np.hypot(cells[:, 0] - p[0], cells[:, 1] - p[1])
+        d = np.abs(rr[:, None] - (p[2] - ids[None, :] * p[3]))
+        j = np.argmin(d, axis=1)
+        ok = d[np.arange(cells.shape[0]), j] < config.band_half_width_m
+        if np.count_nonzero(ok) <= LOCAL_FIT_MIN_CELLS:
+            return None
+        x, y, w, k = cells[ok, 0], cells[ok, 1], cells[ok, 2], ids[j[ok]]
+    r = np.hypot(x - p[0], y - p[1]) - (p[2] - k * p[3])
+    if _tukey_loss(r, scale) >= config.goal_circle_loss_ratio * _rival_loss(
+            x, y - row.y_ref_m, k, config):
+        return None
+    goal = _ring_goal(p, x_ref_m, row.y_ref_m, distance_m, local_goal)
+    if goal is None or math.hypot(goal[0] - local_goal[0], goal[1] - local_goal[1]) \
+            > CIRCLE_MAX_GOAL_SHIFT_M:
+        return None
+    return goal
+
+
 def fit_followed_row(
     cells: np.ndarray,
     config: FollowConfig | None = None,
@@ -715,4 +852,5 @@ def fit_followed_row(
         fitted_cells_m=fitted,
         fitted_rows=k,
         config=config,
+        curved=fit.degree >= 2,
     )
