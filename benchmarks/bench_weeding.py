@@ -22,8 +22,10 @@
 1b. Stem estimators on the crops the pipeline found (shipped classifier): image centroid,
    footprint centroid, height-weighted footprint, crown top (footprint centroid of the
    highest 15 / 30 / 50 % of points), the top 30 % with the view's cut modelled
-   (stems.truncated_crown_stems), the default (the top stem_top_share = 50 % weighed by
-   height^stem_height_power = 3, view's cut modelled), wavelet peak at the canopy scale;
+   (stems.truncated_crown_stems), the top stem_top_share = 50 % weighed by
+   height^stem_height_power = 3 with the view's cut modelled (the pipeline's default adds
+   the σ floor of the crops seen whole and the row-end masks), wavelet peak at the canopy
+   scale;
    per growth bin, plants cut by the view apart. --stem-truncation off: the image centroid
    for crowns the view cuts.
 
@@ -219,7 +221,7 @@ def _majority_crop(instances: np.ndarray, n_crop: int) -> int:
 # --- 1b. stem estimators -----------------------------------------------------------------
 STEM_ESTIMATORS = ("image centroid", "footprint", "height-weighted", "crown top 15 %",
                    "crown top 30 %", "crown top 50 %", "crown 30 %, view-truncated",
-                   "crown default, view-trunc.", "wavelet peak (canopy scale)")
+                   "crown 50 % h^3, view-trunc.", "wavelet peak (canopy scale)")
 
 
 def stem_estimators(scenes_per_cell: int, crops: list[str]) -> None:
@@ -284,7 +286,7 @@ def stem_estimators(scenes_per_cell: int, crops: list[str]) -> None:
                         v, u = np.unravel_index(np.argmax(np.where(m, resp[0], -np.inf)),
                                                 m.shape)
                         est["crown 30 %, view-truncated"] = trunc_g[p.plant_id - 1, :2]
-                        est["crown default, view-trunc."] = default_g[p.plant_id - 1, :2]
+                        est["crown 50 % h^3, view-trunc."] = default_g[p.plant_id - 1, :2]
                         est["wavelet peak (canopy scale)"] = stems_to_ground(
                             np.array([[u, v]]), cam, g)[0, :2]
                         cut = bool((m & edge).any())
