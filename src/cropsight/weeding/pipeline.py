@@ -204,31 +204,17 @@ class WeedingPipeline:
                             lab, cloud.xyz, cloud.valid, k, ground, camera,
                             cfg.extraction.stem_top_share,
                             cfg.extraction.stem_height_power)[0], cfg.planting)
-                    seed, group = np.unique(owner, return_inverse=True)
-                    if seed.size < k:  # off-row crowns joined an on-row one
-                        lab = np.concatenate([[0], group + 1]).astype(np.int32)[lab]
-                        joined = np.bincount(group) > 1
-                        features = _merged_features(features, group, seed)
-                        prob, leaf_counts, k = prob[seed], features.leaf_counts, seed.size
-                        refined = refined[seed] & ~joined
-                        origin = origin[seed]
-                        stems_px = np.where(joined[:, None], _image_centroids(lab, k),
-                                            stems_px[seed])
+                    # off-row crowns join an on-row one
+                    lab, features, prob, refined, origin, stems_px = _join_plants(
+                        owner, lab, features, prob, refined, origin, stems_px)
+                    leaf_counts, k = features.leaf_counts, prob.size
             elif spacing is not None:
                 owner = merge_crop_pieces(
                     stems_to_ground(stems_px, camera, ground), np.bincount(
                         lab.ravel(), minlength=k + 1)[1:], crop, spacing)
-                seed, group = np.unique(owner, return_inverse=True)
-                if seed.size < k:  # some pieces joined: relabel, keep the seeds' rows
-                    lab = np.concatenate([[0], group + 1]).astype(np.int32)[lab]
-                    joined = np.bincount(group) > 1
-                    features = _merged_features(features, group, seed)
-                    prob, leaf_counts, k = prob[seed], features.leaf_counts, seed.size
-                    refined = features.refined & ~joined
-                    # a joined plant cut by the view keeps the image centroid of its pieces
-                    centroid = _image_centroids(lab, k)
-                    stems_px = np.where(joined[:, None], centroid, features.stems_px)
-                    origin = seed
+                lab, features, prob, refined, origin, stems_px = _join_plants(
+                    owner, lab, features, prob, refined, origin, stems_px)
+                leaf_counts, k = features.leaf_counts, prob.size
         on = lab > 0
         plant_ids = lab[on]
         area_px = np.bincount(plant_ids, minlength=k + 1)[1:]
@@ -470,6 +456,22 @@ def _split_features(features, source: np.ndarray, crowns: np.ndarray):
         features, canopy=features.canopy[source], matrix=features.matrix[source],
         stems_px=features.stems_px[source], refined=features.refined[source] & ~crowns,
         leaf_counts=counts.astype(int), leaf_plant=leaf_plant)
+
+
+def _join_plants(owner: np.ndarray, lab: np.ndarray, features, prob: np.ndarray,
+                 refined: np.ndarray, origin: np.ndarray, stems_px: np.ndarray):
+    """Plants joined into their ``owner`` (K,) plant (an owner owns itself): the relabelled
+    (H, W) labels and, per joined plant, its seed's features, P(crop), refined flag, row in
+    the extraction and stem (a group of several takes the image centroid of its pixels,
+    refined no more). Unchanged when nothing joins."""
+    seed, group = np.unique(np.asarray(owner), return_inverse=True)
+    if seed.size == group.size:
+        return lab, features, prob, refined, origin, stems_px
+    lab = np.concatenate([[0], group + 1]).astype(np.int32)[lab]
+    joined = np.bincount(group) > 1
+    stems_px = np.where(joined[:, None], _image_centroids(lab, seed.size), stems_px[seed])
+    return (lab, _merged_features(features, group, seed), prob[seed],
+            refined[seed] & ~joined, origin[seed], stems_px)
 
 
 def _merged_features(features, group: np.ndarray, seed: np.ndarray):
