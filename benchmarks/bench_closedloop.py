@@ -15,7 +15,7 @@ error ≤ 0.7° mean; 002_ reported 3.85 / 3.00 cm mean and 2.44 / 1.92 cm SD (O
                                           [--camera-forward 0.535] [--lookahead 1.0]
                                           [--pitch 38] [--goal-smoothing 1] [--history-frames 10]
                                           [--local-fit-joint 0] [--no-odometry] [--seeds 6]
-                                          [--paths s,o]
+                                          [--seed-list 2001,...,2006] [--paths s,o]
 
 ``--no-odometry --goal-smoothing 0.5`` reproduces the stage before the odometry carry-over.
 """
@@ -63,6 +63,9 @@ def main() -> None:
     ap.add_argument("--no-odometry", action="store_true",
                     help="frames carry no pose (the rows stage then keeps no cell history)")
     ap.add_argument("--seeds", type=int, default=len(SEEDS), help="runs per path (≤ 6)")
+    ap.add_argument("--seed-list", default=None,
+                    help="comma-separated field seeds instead of SEEDS (e.g. the held-out "
+                         "2001,2002,...,2006); --seeds then takes the first n of them")
     ap.add_argument("--paths", default="s,o", help="comma-separated paths (s, o, straight)")
     args = ap.parse_args()
     extra = {} if args.camera_forward is None else {"camera_forward_m": args.camera_forward}
@@ -79,12 +82,14 @@ def main() -> None:
     if args.local_fit_joint is not None:
         rows = rows.replace(follow=rows.follow.replace(local_fit_joint=bool(args.local_fit_joint)))
     extra["rows_config"] = rows
+    seeds = SEEDS if args.seed_list is None else tuple(
+        int(v) for v in args.seed_list.split(",") if v.strip())
     steps_of = {"s": args.steps_s, "o": args.steps_o, "straight": args.steps_s}
     for path in args.paths.split(","):
         steps = steps_of[path]
         pooled_e, rows = [], []
         started = time.perf_counter()
-        for seed in SEEDS[:args.seeds]:
+        for seed in seeds[:args.seeds]:
             cfg = ClosedLoopConfig(path=path, steps=steps, seed=seed, sensor=args.sensor,
                                    width_px=args.width, height_px=args.height, **extra)
             run = simulate_rows(cfg)

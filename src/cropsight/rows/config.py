@@ -180,6 +180,15 @@ class FollowConfig(StageConfig):
     peak_ratio: float = Field(
         0.3, gt=0, le=1, description="row peaks must reach this share of the highest, ratio"
     )
+    followed_peak_ratio: float = Field(
+        0.1, gt=0, le=1, description="the peak nearest the robot reference point (the row "
+        "it straddles) is a row from this share of the highest (the others from peak_ratio), "
+        "after the suppression within min_row_spacing_m: a gap of a few plants in the "
+        "followed row must not hand the choice to a neighbour (S-path field seed 2001, frame "
+        "0: the followed row's peak 0.23–0.29 of its right neighbour's; with 0.3 the robot "
+        "followed the neighbour and left the field after 17 steps, with 0.1: 100 steps, |e| "
+        "max 6.3 cm), ratio",
+    )
     min_row_spacing_m: float = Field(
         0.3, gt=0, description="histogram peaks closer than this are one row, m"
     )
@@ -252,6 +261,17 @@ class FollowConfig(StageConfig):
     initial_window_m: float = Field(
         1.5, gt=0, description="the rows are first found within this distance ahead (where "
         "a curve is still nearly straight); the fit then grows by window_growth_m, m",
+    )
+    initial_window_from_view: bool = Field(
+        True, description="the first window starts at the nearest crop cell where that lies "
+        "ahead of the robot reference point (a camera ahead of the robot centre, without cell "
+        "history: the closed loop's first frames see the ground from ~1 m ahead of the "
+        "centre, so a window measured from the centre held 0.5 m of view, two plants a row, "
+        "and a gap of three plants took the followed row out of the row search). "
+        "bench_closedloop S seed 2001 with followed_peak_ratio: |e| max 6.80 -> 6.33 cm, "
+        "steering error 2.59° -> 2.53°; bench_rows open loop ψ / e error, exact 1.22° / "
+        "1.99 cm -> 1.25° / 1.92, SGBM 1.21° / 1.52 -> 1.30° / 1.62, held-out exact 2.00° / "
+        "2.47 -> 1.95° / 2.39, SGBM 2.62° / 3.67 -> 2.63° / 3.61, flag",
     )
     window_growth_m: float = Field(
         1.0, gt=0, description="growth of the fitted window per re-assignment of cells, m"

@@ -311,19 +311,29 @@ def _heading_and_rows(cells: np.ndarray, y_ref: float, config: FollowConfig):
     return float(slopes[best]), smooth, centres
 
 
-def _row_peaks(hist: np.ndarray, centres: np.ndarray, config: FollowConfig) -> np.ndarray:
+def _row_peaks(hist: np.ndarray, centres: np.ndarray, config: FollowConfig,
+               x_ref_m: float = math.nan) -> np.ndarray:
     """Row positions (sorted, m): local maxima of the sheared histogram above
-    ``peak_ratio`` of the highest, greedily suppressed within ``min_row_spacing_m``."""
+    ``peak_ratio`` of the highest, greedily suppressed within ``min_row_spacing_m``; with
+    a finite ``x_ref_m``, the surviving peak nearest it (the row the robot straddles) is
+    kept from ``followed_peak_ratio`` of the highest."""
     inner = hist[1:-1]
+    floor = config.peak_ratio
+    if math.isfinite(x_ref_m):
+        floor = min(floor, config.followed_peak_ratio)
     peaks = np.flatnonzero((inner >= hist[:-2]) & (inner > hist[2:])
-                           & (inner >= config.peak_ratio * hist.max())) + 1
+                           & (inner >= floor * hist.max())) + 1
     if peaks.size == 0:
         peaks = np.array([int(np.argmax(hist))])
     kept: list[int] = []
-    for p in peaks[np.argsort(-hist[peaks])]:
+    for p in peaks[np.argsort(-hist[peaks], kind="stable")]:
         if all(abs(centres[p] - centres[q]) >= config.min_row_spacing_m for q in kept):
             kept.append(int(p))
-    return np.sort(centres[np.array(kept)])
+    keep = np.array(kept)
+    strong = hist[keep] >= config.peak_ratio * hist.max()
+    if math.isfinite(x_ref_m):
+        strong[int(np.argmin(np.abs(centres[keep] - x_ref_m)))] = True
+    return np.sort(centres[keep[strong]])
 
 
 class _JointFit(NamedTuple):
@@ -793,8 +803,11 @@ def fit_followed_row(
     if np.count_nonzero(first) < config.min_cells:
         return FollowedRow(False, f"no crop within {reach:.2f} m ahead", no_crop_ahead=True,
                            y_ref_m=y_ref_m, all_cells_m=cells)
+    if config.initial_window_from_view:
+        reach += max(float(y.min()), 0.0)
+        first = y <= reach
     slope, hist, centres = _heading_and_rows(cells[first], y_ref_m, config)
-    xp = _row_peaks(hist, centres, config)
+    xp = _row_peaks(hist, centres, config, x_ref_m)
     k0 = int(np.argmin(np.abs(xp - x_ref_m)))
     if xp.size >= 2:
         spacing = float(np.median(np.diff(xp)))
