@@ -19,12 +19,28 @@ from cropsight.errors import CalibrationError, InputError
 from cropsight.rows.config import GroundConfig
 from cropsight.units import deg_to_rad
 
-__all__ = ["fit_soil_plane", "ground_transform", "ground_frame_from_plane", "forward_axis"]
+__all__ = ["fit_soil_plane", "forward_axis", "ground_frame_from_plane", "ground_transform",
+           "mirror_symmetric_columns"]
 
 #: closest a soil plane may pass the camera centre, m (closer: not the ground below it)
 MIN_CAMERA_HEIGHT_M = 0.05
 #: smallest in-plane length of the forward axis (it must not be the plane normal)
 MIN_FORWARD_IN_PLANE = 0.1
+
+
+def mirror_symmetric_columns(width: int, stride: int) -> np.ndarray:
+    """Every ``stride``-th column of an image ``width`` wide, chosen mirror-symmetric about
+    its centre: 0, s, 2s, … up to the centre, and their mirror images W − 1 − u.
+
+    ``[::s]`` keeps 0, s, … W − 1 − ((W − 1) mod s): unless s divides W − 1, the image
+    flipped left-right is sampled on other columns than the original, so a scene and its
+    mirror image gave different soil planes (measured: up to 1e-3 in T_ground_camera and
+    0.4° in ψ on 320×240 frames). Same density, (W // s + 1) columns or fewer.
+    """
+    if width < 1 or stride < 1:
+        raise InputError(f"width and stride must be ≥ 1, got {width}, {stride}")
+    left = np.arange(0, (width + 1) // 2, stride)
+    return np.unique(np.concatenate([left, width - 1 - left]))
 
 
 def forward_axis(attitude: np.ndarray | None, config: GroundConfig) -> np.ndarray:
@@ -71,11 +87,14 @@ def fit_soil_plane(
     """Least-squares plane ``n·p + d = 0`` (camera frame) through the soil points.
 
     ``points_camera`` (H, W, 3) float32 m (NaN = none); ``soil`` (H, W) bool. Fits on a
-    strided subsample, then re-fits on points within ``robust_inlier_m``. Returns (n, d)
-    with unit n, or None when fewer than ``min_soil_points`` soil points have depth.
+    strided subsample (every ``soil_sample_stride_px``-th row; columns from
+    :func:`mirror_symmetric_columns`, so a mirrored image gives the mirrored plane), then
+    re-fits on points within ``robust_inlier_m``. Returns (n, d) with unit n, or None when
+    fewer than ``min_soil_points`` soil points have depth.
     """
     s = config.soil_sample_stride_px
-    pts = points_camera[::s, ::s][soil[::s, ::s]]
+    cols = mirror_symmetric_columns(soil.shape[1], s)
+    pts = points_camera[::s][:, cols][soil[::s][:, cols]]
     pts = pts[np.isfinite(pts[:, 2])].astype(np.float64)
     if pts.shape[0] < config.min_soil_points:
         return None
