@@ -1,6 +1,8 @@
 """The rows step is mirror-symmetric: a frame flipped left-right (image, disparity, attitude)
-gives ψ and e with the other sign. Asymmetry found this way: the soil fit's strided
-columns."""
+gives ψ, e and 002_'s d with the other sign, θ (the angle between the two edges) and the
+points O, A, B mirrored. Asymmetries found this way: the soil fit's strided columns, the
+LoG zero crossings marked on the first pixel of each pair, the run middle and the O peak
+tie-breaks that took the left one."""
 
 from __future__ import annotations
 
@@ -10,6 +12,7 @@ import pytest
 from cropsight.camera.frame import Frame
 from cropsight.rows import RowsConfig, process
 from cropsight.rows.config import GroundConfig
+from cropsight.rows.edges import edge_contours
 from cropsight.rows.ground import fit_soil_plane, mirror_symmetric_columns
 from cropsight.synth.rows import RowsSceneConfig, render_rows
 
@@ -55,6 +58,23 @@ def test_mirrored_frame_gives_opposite_psi_and_e(frames):
         assert a.e_m + b.e_m == pytest.approx(0.0, abs=2e-4)
 
 
+def test_mirrored_frame_mirrors_the_paper_navigation_parameters(frames):
+    # 002_'s 4×4 elevation dilation has no centre pixel (OpenCV anchors it at (2, 2): a
+    # blob grows 2 px left, 1 px right), so an odd element is used for this test
+    config = RowsConfig(elevation={"dilation_px": 5})
+    w = frames[0][0].shape[1]
+    for frame, disparity in frames:
+        a = process(frame, config=config, disparity=disparity)
+        mirrored, mirrored_disparity = _mirrored(frame, disparity)
+        b = process(mirrored, config=config, disparity=mirrored_disparity)
+        assert np.isfinite(a.theta_deg) and abs(a.d_m) > 0.01
+        assert b.theta_deg == pytest.approx(a.theta_deg, abs=1e-6)
+        assert b.d_m == pytest.approx(-a.d_m, abs=1e-9)
+        assert b.reference_px[0] == w - 1 - a.reference_px[0]
+        assert (b.edge_a_px[0], b.edge_b_px[0]) == (w - 1 - a.edge_b_px[0],
+                                                    w - 1 - a.edge_a_px[0])
+
+
 def test_soil_plane_of_mirrored_points_is_mirrored():
     rng = np.random.default_rng(3)
     h, w = 60, 81  # 80 = (W − 1) is a multiple of 4: use widths that are not, too
@@ -87,3 +107,41 @@ def test_mirror_symmetric_columns():
 
     with pytest.raises(InputError):
         mirror_symmetric_columns(10, 0)
+
+
+def test_edge_region_of_a_mirrored_image_is_mirrored():
+    rgb = np.zeros((40, 61, 3), np.uint8)
+    rgb[...] = (120, 90, 60)  # soil
+    rgb[5:35, 10:27] = (60, 160, 40)  # a crop blob, off-centre, of even and odd widths
+    rgb[12:30, 38:52] = (60, 160, 40)
+    a = edge_contours(rgb)
+    b = edge_contours(np.ascontiguousarray(rgb[:, ::-1]))
+    assert np.array_equal(b.region, a.region[:, ::-1])
+    assert np.array_equal(b.edges, a.edges[:, ::-1])
+    # a step edge's zero crossing lies half-way between two pixels: the inner one is the
+    # edge, so the region is the blob, no wider on one side (was: a pixel more on the left)
+    assert np.array_equal(np.flatnonzero(a.region[20]), np.r_[10:27, 38:52])
+
+
+def test_reference_column_tie_takes_the_higher_peak_on_either_side():
+    from cropsight.rows.config import NavigationConfig
+    from cropsight.rows.navigation import reference_column
+
+    cfg = NavigationConfig(density_smoothing_px=1, min_elevated_points=1)
+    elevated = np.zeros((40, 41), bool)  # centre column 20
+    elevated[:30, 25] = True  # the higher peak, 5 columns right of the centre
+    elevated[:20, 15] = True  # as far left, lower (≥ half the highest: a candidate)
+    assert reference_column(elevated, cfg) == 25.0
+    assert reference_column(np.ascontiguousarray(elevated[:, ::-1]), cfg) == 15.0
+
+
+def test_run_middle_is_mirror_symmetric():
+    from cropsight.rows.navigation import _run_middle
+
+    for width in (10, 11):
+        for a in range(width):
+            for b in range(a, width):
+                m = _run_middle(a, b, width)
+                assert a <= m <= b and abs(2 * m - (a + b)) <= 1
+                if a + b != width - 1:  # a run centred on the image has no nearer middle
+                    assert _run_middle(width - 1 - b, width - 1 - a, width) == width - 1 - m

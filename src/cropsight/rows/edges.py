@@ -20,6 +20,8 @@ BORDER_PAD_PX = 4
 LOG_TRUNCATE_SIGMA = 3.0
 #: |LoG| below this share of the 0–255 step counts as zero (flat areas are not edges)
 LOG_ZERO_TOLERANCE = 1e-3
+#: two |LoG| values closer than this share of the 0–255 step are as near the zero crossing
+LOG_TIE_TOLERANCE = 1e-5
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -66,9 +68,20 @@ def _log_zero_crossings(mask_u8: np.ndarray, sigma: float) -> np.ndarray:
     lap = cv2.Laplacian(blurred, cv2.CV_32F, ksize=3)
     eps = np.float32(LOG_ZERO_TOLERANCE * 255.0)
     pos, neg = lap > eps, lap < -eps
+    mag = np.abs(lap)
+    tie = np.float32(LOG_TIE_TOLERANCE * 255.0)
     edges = np.zeros_like(pos)
-    edges[:, :-1] |= (pos[:, :-1] & neg[:, 1:]) | (neg[:, :-1] & pos[:, 1:])
-    edges[:-1, :] |= (pos[:-1, :] & neg[1:, :]) | (neg[:-1, :] & pos[1:, :])
+    # a sign change between two neighbours marks the one nearer the zero (smaller |LoG|);
+    # where both are as near (a step edge: the zero lies half-way), the one inside the
+    # vegetation (negative LoG). Marking always the first of the pair put every left (and
+    # upper) boundary a pixel outside the blob and every right one on it, so a mirrored
+    # image gave rows a pixel wider or narrower on the other side
+    for a, b in ((np.s_[:, :-1], np.s_[:, 1:]), (np.s_[:-1, :], np.s_[1:, :])):
+        cross = (pos[a] & neg[b]) | (neg[a] & pos[b])
+        diff = mag[a] - mag[b]
+        even = np.abs(diff) <= tie
+        edges[a] |= cross & ((~even & (diff < 0)) | (even & neg[a]))
+        edges[b] |= cross & ((~even & (diff > 0)) | (even & neg[b]))
     return edges
 
 

@@ -140,7 +140,20 @@ def reference_column(elevated: np.ndarray, config: NavigationConfig) -> float | 
     if peaks.size == 0:
         peaks = np.array([int(np.argmax(smooth))])
     centre = (elevated.shape[1] - 1) / 2.0
-    return float(peaks[np.argmin(np.abs(peaks - centre))])
+    # nearest the centre; of two as near (one each side), the higher: argmin alone took the
+    # left one, so a mirrored image could get the other row
+    best = np.lexsort((-smooth[peaks], np.abs(peaks - centre)))[0]
+    return float(peaks[best])
+
+
+def _run_middle(a: int, b: int, width: int) -> int:
+    """The middle column of the run a..b; a run of even length has two, and the one nearer
+    the image centre is taken (``(a + b) // 2`` always took the left one: a mirrored image
+    was followed on other pixels)."""
+    twice = a + b
+    if twice % 2 == 0:
+        return twice // 2
+    return (twice + 1) // 2 if twice < width - 1 else (twice - 1) // 2
 
 
 def _track_run(crop: np.ndarray, v0: int, u0: int) -> np.ndarray:
@@ -152,7 +165,7 @@ def _track_run(crop: np.ndarray, v0: int, u0: int) -> np.ndarray:
         while 0 <= v < crop.shape[0] and crop[v, u]:
             a, b = int(left[v, u]), int(right[v, u])
             out.append((v, a, b))
-            u = (a + b) // 2
+            u = _run_middle(a, b, crop.shape[1])
             v += step
     rows = np.array(sorted(out), dtype=np.float64).reshape(-1, 3)
     return rows
