@@ -3,7 +3,8 @@ given, against a naive per-row Python implementation of 002_'s navigation (O, A,
 errors in the open loop (12 fixed frames and their mirrored held-out half), on the demo's
 rows recording, and CRBD's CRDA.
 
-    python benchmarks/bench_rows.py [crbd | openloop | demo]   (none: everything)
+    python benchmarks/bench_rows.py [crbd | openloop | openloop-wide | demo]
+    (none: everything but openloop-wide, 72 frames, ~90 s)
 """
 
 from __future__ import annotations
@@ -31,35 +32,135 @@ OPEN_LOOP_POSES = [
 HELD_OUT_POSES = [(path, -yaw, -x) for path, yaw, x in OPEN_LOOP_POSES]
 
 
+def true_canopy_cells(sample, config: RowsConfig) -> np.ndarray:
+    """The followed-row fit's input made from the scene itself: every height-field cell of
+    a true crop plant above ``follow.min_crop_height_m`` that the left camera sees (in the
+    image, in front of it; occlusion ignored), in the rows step's ground frame (origin
+    below the camera, y its level forward axis), binned as :func:`crop_ground_cells` bins
+    → (M, 3) x, y, mean height. What the fit gives on these is the floor of the
+    segmentation, depth and ground steps: the true plants' jitter, gaps and shapes and the
+    fit's model are all that is left."""
+    from cropsight.synth.rows import RowsClass
+
+    f = config.follow
+    scene, c = sample.scene, sample.config
+    rows, cols = scene.height_m.shape
+    X, Y = np.meshgrid(scene.x0_m + np.arange(cols) * scene.cell_m,
+                       scene.y0_m + np.arange(rows) * scene.cell_m)
+    plant = scene.height_m - sample.ground_m
+    crop = (scene.labels == RowsClass.CROP) & (plant > f.min_crop_height_m)
+    pts = np.stack([X[crop], Y[crop], scene.height_m[crop]], axis=1)
+    T = sample.render.T_ground_camera
+    T_cg = np.linalg.inv(T)
+    pc = pts @ T_cg[:3, :3].T + T_cg[:3, 3]
+    intr = sample.render.left.intrinsics
+    with np.errstate(invalid="ignore", divide="ignore"):
+        uv = intr.project(pc)
+    seen = (pc[:, 2] > 0) & (uv[:, 0] >= 0) & (uv[:, 0] <= intr.width - 1) & (
+        uv[:, 1] >= 0) & (uv[:, 1] <= intr.height - 1)
+    yaw = np.radians(c.camera_yaw_deg)  # the ground frame's x, y axes in the scene's
+    x_axis, y_axis = np.array([np.cos(yaw), -np.sin(yaw)]), np.array([np.sin(yaw), np.cos(yaw)])
+    d = pts[seen, :2] - T[:2, 3]
+    g = np.stack([d @ x_axis, d @ y_axis, plant[crop][seen]], axis=1)
+    x0, y0, cell = -f.window_half_width_m, f.window_near_m, f.cell_m
+    nx = int(np.ceil(2 * f.window_half_width_m / cell))
+    ny = int(np.ceil((f.window_far_m - f.window_near_m) / cell))
+    ix, iy = np.floor((g[:, 0] - x0) / cell), np.floor((g[:, 1] - y0) / cell)
+    keep = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+    flat = (iy[keep] * nx + ix[keep]).astype(np.intp)
+    count = np.bincount(flat, minlength=nx * ny)
+    total = np.bincount(flat, weights=g[keep, 2], minlength=nx * ny)
+    occ = np.flatnonzero(count)
+    cy, cx = np.divmod(occ, nx)
+    return np.stack([x0 + (cx + 0.5) * cell, y0 + (cy + 0.5) * cell, total[occ] / count[occ]],
+                    axis=1)
+
+
+def mirrored_frame(frame, disparity: np.ndarray):
+    """(frame, disparity) seen in a mirror: images and disparity flipped left-right (the
+    synthetic rig's principal point is the image centre), attitude M R M with M = diag(−1,
+    1, 1). A mirror-symmetric rows step gives −ψ, −e, −d and the same θ on it."""
+    from cropsight.camera.frame import Frame
+
+    m = np.diag([-1.0, 1.0, 1.0])
+    flip = lambda a: np.ascontiguousarray(a[:, ::-1])  # noqa: E731
+    return (Frame(t_s=frame.t_s, camera=frame.camera, left=flip(frame.left),
+                  right=flip(frame.right), attitude=m @ frame.attitude @ m), flip(disparity))
+
+
 def open_loop(poses=OPEN_LOOP_POSES, first_seed: int = 100, label: str = "open loop",
               per_frame: bool = True) -> None:
     """ψ and e errors on fixed 640×480 synthetic frames, exact and SGBM disparity, per frame
-    (signed: measured − true) and their means."""
+    (signed: measured − true), their means over all frames and per row shape, and the floor
+    of the same fit on the true canopy (:func:`true_canopy_cells`); the mirror check: the
+    exact frame flipped left-right, |ψ + ψ_mirror|, |e + e_mirror| (0 when the step is
+    mirror-symmetric), with the default config and with every crop pixel sampled."""
     from cropsight.depth import match_stereo
+    from cropsight.rows.follow import fit_followed_row
 
-    errors = {"exact": ([], []), "sgbm": ([], [])}
+    config = RowsConfig()
+    errors = {"exact": ([], []), "sgbm": ([], []), "floor": ([], [])}
+    mirror, mirror_all = ([], []), ([], [])
+    # rows.follow samples every sample_stride_px-th crop column from column 0, which a
+    # mirrored image samples on other pixels: with every pixel the rest of the step is tested
+    every_crop_pixel = RowsConfig(follow={"sample_stride_px": 1})
     for i, (path, yaw, x) in enumerate(poses):
         cfg = RowsSceneConfig(path=path, camera_yaw_deg=yaw, camera_x_m=x, field_far_m=6.0)
         sample = render_rows(cfg, seed=first_seed + i)
         frame = sample.render.to_frame()
         line = []
         for name in errors:
-            disparity = (sample.render.disparity.astype(np.float32) if name == "exact" else
-                         match_stereo(frame.left, frame.right, "fast", frame.camera).disparity)
-            r = process(frame, disparity=disparity)
+            if name == "floor":
+                r = fit_followed_row(true_canopy_cells(sample, config), config.follow,
+                                     x_ref_m=config.navigation.robot_offset_right_m,
+                                     y_ref_m=config.navigation.robot_offset_forward_m)
+            else:
+                disparity = (sample.render.disparity.astype(np.float32) if name == "exact"
+                             else match_stereo(frame.left, frame.right, "fast",
+                                               frame.camera).disparity)
+                r = process(frame, config=config, disparity=disparity)
             d_psi = r.psi_deg + sample.truth.navigation_angle_deg
             d_e = r.e_m - sample.truth.lateral_offset_m
             errors[name][0].append(abs(d_psi))
             errors[name][1].append(abs(d_e))
             line.append(f"{name} psi {d_psi:+6.2f} deg e {100 * d_e:+6.2f} cm")
+            if name == "exact":
+                flipped, flipped_disparity = mirrored_frame(frame, disparity)
+                m = process(flipped, config=config, disparity=flipped_disparity)
+                mirror[0].append(abs(r.psi_deg + m.psi_deg))
+                mirror[1].append(abs(r.e_m + m.e_m))
+                a, b = (process(f, config=every_crop_pixel, disparity=d) for f, d in
+                        ((frame, disparity), (flipped, flipped_disparity)))
+                mirror_all[0].append(abs(a.psi_deg + b.psi_deg))
+                mirror_all[1].append(abs(a.e_m + b.e_m))
         if per_frame:
             print(f"  {label} frame {i:2d} ({path:8s} yaw {yaw:+4.1f} deg, x {x:+5.2f} m, seed "
                   f"{first_seed + i}): " + ", ".join(line))
+    paths = np.array([p for p, _, _ in poses])
     for name, (psi, e) in errors.items():
-        print(f"{label}, {len(poses)} frames 640x480, {name} disparity: psi error mean "
+        psi, e = np.array(psi), np.array(e)
+        shapes = ", ".join(f"{k} {np.nanmean(psi[paths == k]):.2f} deg / "
+                           f"{100 * np.nanmean(e[paths == k]):.2f} cm"
+                           for k in dict.fromkeys(paths))
+        what = ("the same fit on the true canopy (floor)" if name == "floor"
+                else f"{name} disparity")
+        print(f"{label}, {len(poses)} frames 640x480, {what}: psi error mean "
               f"{np.nanmean(psi):.2f} deg (max {np.nanmax(psi):.2f}), e error mean "
               f"{100 * np.nanmean(e):.2f} cm (max {100 * np.nanmax(e):.2f}) "
-              f"(targets 1.5 deg, 2 cm)")
+              f"(targets 1.5 deg, 2 cm); per shape {shapes}")
+    for what, (psi, e) in (("", mirror), (", follow.sample_stride_px 1", mirror_all)):
+        print(f"{label}, mirror check (exact disparity, frame flipped left-right{what}): "
+              f"|psi + psi_m| mean {np.mean(psi):.3f} deg (max {np.max(psi):.3f}), |e + e_m| "
+              f"mean {100 * np.mean(e):.3f} cm (max {100 * np.max(e):.3f})")
+
+
+def open_loop_wide(seeds_per_pose: int = 3, first_seed: int = 500) -> None:
+    """:func:`open_loop` on more plant layouts: the poses of both halves, each with
+    ``seeds_per_pose`` fresh seeds (500 + i): one set of 12 frames has a few S frames whose
+    floor alone varies 1.5–6° with the seed, so its mean is mostly the seeds' luck."""
+    poses = (OPEN_LOOP_POSES + HELD_OUT_POSES) * seeds_per_pose
+    open_loop(poses, first_seed, f"wide open loop (both halves' poses, seeds {first_seed}-"
+              f"{first_seed + len(poses) - 1})", per_frame=False)
 
 
 def demo_scene(frames: int = 4) -> None:
@@ -188,7 +289,7 @@ def main() -> None:
     crbd()
 
 
-SECTIONS = {"crbd": crbd, "demo": demo_scene,
+SECTIONS = {"crbd": crbd, "demo": demo_scene, "openloop-wide": open_loop_wide,
             "openloop": lambda: (open_loop(), open_loop(HELD_OUT_POSES, 300,
                                                         "held-out open loop (mirrored poses)"))}
 
