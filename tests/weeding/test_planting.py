@@ -7,7 +7,7 @@ import pytest
 
 from cropsight.errors import InputError
 from cropsight.weeding.config import PlantingPriorConfig
-from cropsight.weeding.planting import fit_crop_rows
+from cropsight.weeding.planting import fit_crop_rows, planting_grid_stems
 
 
 def test_two_rows_and_an_off_row_weed():
@@ -62,3 +62,53 @@ def test_beyond_row_ends_marks_the_leaves_of_the_next_plant_out_of_view():
                                                             False])).any()
     with pytest.raises(InputError, match="do not match"):
         beyond_row_ends(labels, xy[:, :5], stems, np.ones(5, bool))
+
+
+def _row(ys, x=0.0):
+    return np.column_stack([np.full(len(ys), x), np.asarray(ys, float)])
+
+
+def test_planting_grid_places_an_outlier_stem_by_its_row():
+    # five crops 0.3 m apart on x = 0.02; the fourth estimate sits 0.08 m along the row
+    # off (its crown held a neighbour's leaves), the others are within a few mm
+    rng = np.random.default_rng(3)
+    true = _row(np.arange(5) * 0.3 - 0.6, 0.02)
+    est = true + rng.normal(0, 0.004, true.shape)
+    est[3, 1] += 0.08
+    sigma = np.full(5, 0.01)
+    out = planting_grid_stems(est, np.ones(5, bool), sigma, PlantingPriorConfig())
+    assert np.hypot(*(out[3] - true[3])) < 0.015
+    # the good stems move little: the grid (jitter 0.025 m) is weaker than their 0.01 m
+    assert np.all(np.hypot(*(out[[0, 1, 2, 4]] - est[[0, 1, 2, 4]]).T) < 0.006)
+    # a missing plant in the row (a gap of two spacings) keeps the grid
+    keep = [0, 1, 3, 4]
+    out2 = planting_grid_stems(est[keep], np.ones(4, bool), sigma[keep], PlantingPriorConfig())
+    assert np.hypot(*(out2[2] - true[3])) < 0.015
+
+
+def test_planting_grid_leaves_other_spacings_weeds_and_short_rows_alone():
+    cfg = PlantingPriorConfig()
+    sigma = np.full(5, 0.01)
+    # a row planted at 0.4 m (the config says 0.3): left as it is
+    wide = _row(np.arange(5) * 0.4)
+    assert np.array_equal(planting_grid_stems(wide, np.ones(5, bool), sigma, cfg), wide)
+    # a row at 0.35 m: the inliers' own gap disagrees with 0.3 m
+    near = _row(np.arange(5) * 0.35)
+    assert np.array_equal(planting_grid_stems(near, np.ones(5, bool), sigma, cfg), near)
+    # weeds never move; with fewer than min_row_crops crops there is no row
+    est = _row([0.0, 0.3, 0.68, 0.9, 1.2])
+    crop = np.array([True, True, False, True, True])
+    out = planting_grid_stems(est, crop, sigma, cfg)
+    assert np.array_equal(out[2], est[2])
+    few = np.array([True, True, False, False, False])
+    assert np.array_equal(planting_grid_stems(est, few, sigma, cfg), est)
+    # no planting distance configured: nothing changes
+    off = cfg.replace(plant_spacing_m=None)
+    assert np.array_equal(planting_grid_stems(est, np.ones(5, bool), sigma, off), est)
+
+
+def test_planting_grid_bad_input():
+    with pytest.raises(InputError, match="stems must be"):
+        planting_grid_stems(np.zeros((4, 3)), np.ones(4, bool), np.full(4, 0.01))
+    with pytest.raises(InputError, match="positive"):
+        planting_grid_stems(np.zeros((4, 2)), np.ones(4, bool), np.zeros(4))

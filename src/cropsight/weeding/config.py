@@ -429,6 +429,30 @@ class PlantingPriorConfig(StageConfig):
         "no rows, nothing rejected)",
     )
     max_rows: int = Field(4, ge=1, description="rows fitted per frame at most")
+    plant_spacing_m: float | None = Field(
+        0.3, gt=0,
+        description="in-row planting distance of the crop, m (003_ §2: 0.3 m); with it, each "
+        "row's crop stems are fused with their planting grid (planting.planting_grid_stems; "
+        "rows whose stems keep another spacing are left alone); None = no grid. Set it to "
+        "the transplanter's spacing, as intra-row weeders ask (Tillett et al. 2008)",
+    )
+    plant_jitter_m: float = Field(
+        0.025, gt=0,
+        description="planting grid: standard deviation of a crop's stem about its grid place,"
+        " m (transplanting error; the synthetic beds draw 0.01 m, so the default trusts the "
+        "grid less than they would allow)",
+    )
+    stem_sigma_m: tuple[float, float] = Field(
+        (0.01, 0.02),
+        description="planting grid: standard error of a stem estimate for a crop seen whole "
+        "and for one the view cuts, m (about 1.25 × the stem MAE of each on synthetic "
+        "training beds, broccoli 8 / 15 mm)",
+    )
+    grid_outlier_sigmas: float = Field(
+        3.0, gt=0,
+        description="planting grid: Tukey biweight constant on stem residuals in units of "
+        "sqrt(jitter² + σ²); a stem beyond it is placed by its row's other crops",
+    )
 
 
 class ToolConfig(StageConfig):

@@ -17,7 +17,7 @@ from cropsight.vision.colour_logistic import ColourLogisticModel
 from cropsight.vision.indices import check_rgb
 from cropsight.weeding.config import PlantingPriorConfig, WeedingConfig
 from cropsight.weeding.extraction import above_ground_map, extract_plants, regroup_at_crowns
-from cropsight.weeding.planting import beyond_row_ends, fit_crop_rows
+from cropsight.weeding.planting import beyond_row_ends, fit_crop_rows, planting_grid_stems
 from cropsight.weeding.preprocess import prefilter_depth, register_colour_to_depth
 from cropsight.weeding.result import Plant, WeedingResult
 from cropsight.weeding.segmentation import segment_vegetation
@@ -278,6 +278,21 @@ class WeedingPipeline:
                 use &= ~cut_by_view
             stems_px = np.where(use[:, None], foot_px, stems_px)
             p_ground = np.where(use[:, None], foot_g, p_ground)
+        if (cfg.planting.enabled and cfg.planting.plant_spacing_m is not None
+                and np.isfinite(prob).any()):
+            # crops on a row stand at the planting distance: stems fused with the grid
+            sigma = np.where(cut_by_view, cfg.planting.stem_sigma_m[1],
+                             cfg.planting.stem_sigma_m[0])
+            fused = planting_grid_stems(p_ground[:, :2], prob > cfg.classifier.crop_threshold,
+                                        sigma, cfg.planting)
+            moved = np.any(fused != p_ground[:, :2], axis=1)
+            if moved.any():
+                p_ground = p_ground.copy()
+                p_ground[moved] = np.column_stack([fused[moved], np.zeros(int(moved.sum()))])
+                T_cam = np.linalg.inv(np.asarray(ground.T_ground_camera, np.float64))
+                stems_px = stems_px.copy()
+                stems_px[moved] = camera.project(p_ground[moved] @ T_cam[:3, :3].T
+                                                 + T_cam[:3, 3])
         p_tool = ground_to_tool(p_ground, cfg.tool)
         # canopy radius: bounding circle of the plant's points on the ground plane
         T = ground.T_ground_camera

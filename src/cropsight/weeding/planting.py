@@ -6,6 +6,10 @@ sampling), the line holding the most crops within ``row_tolerance_m`` (ties: the
 summed distance) is refined by least squares on those crops and taken as a row; its crops
 are removed and further rows are fitted while ``min_row_crops`` remain on one line. With
 fewer crops than that in the frame there is no row and nothing is rejected.
+
+Along a row, transplanted crops stand at the planting distance (003_ §2: 0.3 m), as the
+intra-row weeders that 003_ cites use it (Tillett et al. 2008): :func:`planting_grid_stems`
+fuses each crop's stem with the grid its row's other crops put it on.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ import numpy as np
 from cropsight.errors import InputError
 from cropsight.weeding.config import PlantingPriorConfig
 
-__all__ = ["CropRows", "fit_crop_rows", "beyond_row_ends"]
+__all__ = ["CropRows", "fit_crop_rows", "beyond_row_ends", "planting_grid_stems"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -143,4 +147,87 @@ def beyond_row_ends(labels: np.ndarray, ground_xy_m: np.ndarray, stems_xy_m: np.
             with np.errstate(invalid="ignore"):
                 nearer = np.hypot(*(p - nxt).T) < np.hypot(*(p - stems[end]).T)
             out[on] = nearer
+    return out
+
+
+def planting_grid_stems(stems_xy_m: np.ndarray, is_crop: np.ndarray, stem_sigma_m: np.ndarray,
+                        config: PlantingPriorConfig | None = None) -> np.ndarray:
+    """(K, 2) ground-frame stems (m) with each row's crop stems fused with its planting
+    grid; weeds, crops off every row and rows that do not keep the planting distance are
+    returned unchanged.
+
+    Args:
+        stems_xy_m: (K, 2) ground-frame x, y, m (NaN = none); is_crop: (K,) bool;
+        stem_sigma_m: (K,) standard error of each stem estimate, m; config: the row fit,
+            ``plant_spacing_m`` (None: nothing changes), ``plant_jitter_m`` and
+            ``grid_outlier_sigmas``.
+
+    Per row (at least ``min_row_crops`` crops): a crop's position along the row is
+    ``a + k · spacing`` (k its place in the row, counting missing plants) plus planting
+    jitter, its estimate adds the stem error. The offset ``a`` is the weighted mean, by
+    iteratively reweighted least squares with Tukey's biweight on the residuals in units
+    of sqrt(jitter² + σ²) (a stem whose crown held a neighbour's leaves is an outlier and
+    is then placed by the others); each stem's posterior along the row and across it (the
+    row line, from the same crops) then weighs the estimate (robust weight / σ²) against
+    the grid (1 / jitter²). A row with more than one outlier or fewer than
+    ``min_row_crops`` inliers, or whose gap fitted freely to the inliers differs from
+    ``plant_spacing_m`` by more than ``grid_outlier_sigmas`` of its standard error, is left
+    as it is (it keeps another spacing).
+    """
+    cfg = config if config is not None else PlantingPriorConfig()
+    stems = np.asarray(stems_xy_m, np.float64)
+    crop = np.asarray(is_crop, bool)
+    sig = np.asarray(stem_sigma_m, np.float64)
+    if stems.ndim != 2 or stems.shape[1] != 2 or crop.shape != (stems.shape[0],) or (
+            sig.shape != crop.shape):
+        raise InputError(f"stems must be (K, 2) ground m with (K,) is_crop and stem_sigma_m,"
+                         f" got {stems.shape}, {crop.shape} and {sig.shape}")
+    if np.any(sig[crop] <= 0):
+        raise InputError("stem_sigma_m must be positive metres")
+    out = stems.copy()
+    g = cfg.plant_spacing_m
+    idx = np.flatnonzero(crop & np.isfinite(stems).all(axis=1))
+    if g is None or idx.size < cfg.min_row_crops:
+        return out
+    rows = fit_crop_rows(stems[idx], cfg)
+    jit2 = cfg.plant_jitter_m ** 2
+    c_t = cfg.grid_outlier_sigmas
+    for r in range(rows.count):
+        members = idx[rows.row_of == r]
+        if members.size < cfg.min_row_crops:
+            continue
+        u = rows.directions[r]
+        across = np.array([-u[1], u[0]])
+        t = (stems[members] - rows.points_m[r]) @ u
+        lat = (stems[members] - rows.points_m[r]) @ across
+        order = np.argsort(t)
+        members, t, lat = members[order], t[order], lat[order]
+        # place in the row: a gap of about n spacings skips n − 1 missing plants
+        k = np.concatenate([[0.0], np.cumsum(np.maximum(1.0, np.rint(np.diff(t) / g)))])
+        s2 = sig[members] ** 2
+        scale = np.sqrt(jit2 + s2)
+        w = np.ones(members.size)
+        for _ in range(20):
+            var = jit2 + s2 / np.maximum(w, 1e-9)
+            a = np.sum((t - g * k) / var) / np.sum(1.0 / var)
+            z = (t - a - g * k) / scale
+            w_new = np.where(np.abs(z) < c_t, (1.0 - (z / c_t) ** 2) ** 2, 0.0)
+            if np.allclose(w_new, w, atol=1e-6):
+                break
+            w = w_new
+        inl = w > 0
+        if inl.sum() < max(cfg.min_row_crops, members.size - 1):
+            continue  # more than one stem off the grid: the row keeps another spacing
+        # the inliers' own gap must agree with the configured spacing
+        vi = jit2 + s2[inl] / w[inl]
+        A = np.stack([np.ones(int(inl.sum())), k[inl]], axis=1) / np.sqrt(vi)[:, None]
+        coef, *_ = np.linalg.lstsq(A, t[inl] / np.sqrt(vi), rcond=None)
+        cov = np.linalg.pinv(A.T @ A)
+        if not np.isfinite(coef[1]) or abs(coef[1] - g) > c_t * np.sqrt(max(cov[1, 1], 0)):
+            continue
+        w_est = np.maximum(w, 1e-9) / s2
+        w_grid = 1.0 / jit2
+        t_post = (t * w_est + (a + g * k) * w_grid) / (w_est + w_grid)
+        lat_post = lat * w_est / (w_est + w_grid)
+        out[members] = rows.points_m[r] + t_post[:, None] * u + lat_post[:, None] * across
     return out
