@@ -445,8 +445,9 @@ class PlantingPriorConfig(StageConfig):
     stem_sigma_m: tuple[float, float] = Field(
         (0.01, 0.02),
         description="planting grid: standard error of a stem estimate for a crop seen whole "
-        "and for one the view cuts, m (about 1.25 × the stem MAE of each on synthetic "
-        "training beds, broccoli 8 / 15 mm)",
+        "and for one the view cuts, m (1.25 × the MAE is a normal error's σ; synthetic "
+        "training beds, seeds 940 000+, without the grid: broccoli 9.8 / 19.2 mm, lettuce "
+        "4.3 / 10.0 mm, so between the two crops)",
     )
     grid_outlier_sigmas: float = Field(
         3.0, gt=0,
