@@ -240,6 +240,18 @@ class FollowConfig(StageConfig):
         "fit on curved rows +1.2–1.7 ms (bench_rows' 12 frames 4.9 -> 6.2 ms), straight "
         "rows unchanged (speed frame 4.6 ms); flag",
     )
+    curve_against_lines: bool = Field(
+        True, description="a curved fit (degree ≥ 2 after min_curvature_t) is kept only when "
+        "it explains every crop cell of the window (Σ height-weighted Tukey loss to the "
+        "nearest fitted row, cells outside the bands included) no worse than the rows found "
+        "again as lines: the growing windows assign their cells by the last window's fit, "
+        "so a curvature fitted to a few near plants takes the far plants out of its bands "
+        "and then confirms itself (cropsight demo rows recording with the cell history, "
+        "frames 2-3: ψ −15.2° / −14.5°, true −2.9°, the carried cells within 0.3 / 1.8 cm of "
+        "an exact carry; with it −1.8° / −1.6°). bench_closedloop 6 + 6 default and 6 + 6 "
+        "held-out runs unchanged (the lines lose on S and O rows); CPU +2 ms on a curved "
+        "frame's fit (4.7 -> 6.7 ms), flag",
+    )
     equal_spacing: bool = Field(
         True, description="row intercepts a_k = a_0 + kΔ (equally spaced rows, Δ fitted), so "
         "every row's plants inform e; False: a free intercept per row",

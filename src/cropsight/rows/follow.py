@@ -766,6 +766,52 @@ def _concentric_goal(row: FollowedRow, distance_m: float, x_ref_m: float,
     return goal
 
 
+def _grow_windows(rel: np.ndarray, y: np.ndarray, predicted: np.ndarray,
+                  k_of_peak: np.ndarray, reach: float, config: FollowConfig,
+                  max_degree: int):
+    """The cells of the fitted rows over windows growing from ``reach`` (m ahead of the
+    reference point) by ``window_growth_m`` to the farthest cell: each window's cells are
+    the ones within ``band_half_width_m`` of the nearest row as ``predicted`` (M, rows) by
+    the last window's fit of degree ≤ ``max_degree`` → (cells (N, 3), row index (N,),
+    degree of the last window) or a failed :class:`FollowedRow`."""
+    far = float(y.max())
+    while True:
+        in_window = y <= reach
+        dist = np.abs(rel[:, 0:1] - predicted)
+        nearest = np.argmin(dist, axis=1)
+        inside = in_window & (dist[np.arange(rel.shape[0]), nearest] < config.band_half_width_m)
+        sel, k = rel[inside], k_of_peak[nearest[inside]]
+        on_row = k == 0
+        if np.count_nonzero(on_row) < config.min_cells:
+            return FollowedRow(False, "too few crop cells on the followed row")
+        if float(sel[on_row, 1].min()) > config.headland_m:
+            return FollowedRow(False, f"no crop within {config.headland_m:.2f} m ahead",
+                               no_crop_ahead=True)
+        span = float(np.ptp(sel[:, 1]))
+        degree = min(max_degree, 1 + int(span // config.min_span_for_curve_m))
+        if reach >= far:
+            return sel, k, degree
+        # the growing windows' cells are assigned by the full-degree fit: the curvature test
+        # is calibrated on the whole window (tested at every window, a 1.5 m window's O row
+        # failed it and its line took the next window's cells off the arc: 320x240 O frame
+        # of tests/rows/test_follow.py, ψ error 3.1° → 12.9°)
+        fit = _joint_fit(sel, k, degree, config, with_t=False)
+        predicted = np.stack([_row_x(fit, int(kk), y) for kk in k_of_peak], axis=1)
+        reach += config.window_growth_m
+
+
+def _window_loss(fit: _JointFit, rel: np.ndarray, config: FollowConfig) -> float:
+    """Σ w·ρ of every cell (M, 3) x, y (from the reference point), weight of the window
+    against the nearest of the fitted rows (Tukey's ρ at ``robust_scale_m``, 1 beyond it;
+    w the fits' weight: height × the near weight): a cell the model's band left out counts
+    as a full outlier, so a model cannot win by leaving the cells it misses out."""
+    y = rel[:, 1]
+    pred = np.stack([_row_x(fit, int(kk), y) for kk in fit.row_ids], axis=1)
+    u = np.min(np.abs(rel[:, 0:1] - pred), axis=1) / config.robust_scale_m
+    w = rel[:, 2] * np.exp(-np.maximum(y, 0.0) / config.near_weight_length_m)
+    return float(np.sum(w * np.where(u < 1.0, 1.0 - (1.0 - u * u) ** 3, 1.0)))
+
+
 def fit_followed_row(
     cells: np.ndarray,
     config: FollowConfig | None = None,
@@ -819,32 +865,19 @@ def fit_followed_row(
     _, unique = np.unique(k_of_peak, return_index=True)
     xp, k_of_peak = xp[unique], k_of_peak[unique]
     predicted = xp[None, :] + slope * y[:, None]  # (M, rows)
-    far = float(y.max())
-    while True:
-        in_window = y <= reach
-        dist = np.abs(rel[:, 0:1] - predicted)
-        nearest = np.argmin(dist, axis=1)
-        inside = in_window & (dist[np.arange(rel.shape[0]), nearest] < config.band_half_width_m)
-        sel, k = rel[inside], k_of_peak[nearest[inside]]
-        on_row = k == 0
-        if np.count_nonzero(on_row) < config.min_cells:
-            return FollowedRow(False, "too few crop cells on the followed row",
-                               y_ref_m=y_ref_m, all_cells_m=cells)
-        if float(sel[on_row, 1].min()) > config.headland_m:
-            return FollowedRow(False, f"no crop within {config.headland_m:.2f} m ahead",
-                               no_crop_ahead=True, y_ref_m=y_ref_m, all_cells_m=cells)
-        span = float(np.ptp(sel[:, 1]))
-        degree = min(config.fit_degree, 1 + int(span // config.min_span_for_curve_m))
-        if reach >= far:
-            break
-        # the growing windows' cells are assigned by the full-degree fit: the curvature test
-        # is calibrated on the whole window (tested at every window, a 1.5 m window's O row
-        # failed it and its line took the next window's cells off the arc: 320x240 O frame
-        # of tests/rows/test_follow.py, ψ error 3.1° → 12.9°)
-        fit = _joint_fit(sel, k, degree, config, with_t=False)
-        predicted = np.stack([_row_x(fit, int(kk), y) for kk in k_of_peak], axis=1)
-        reach += config.window_growth_m
+    grown = _grow_windows(rel, y, predicted, k_of_peak, reach, config, config.fit_degree)
+    if isinstance(grown, FollowedRow):
+        return dataclasses.replace(grown, y_ref_m=y_ref_m, all_cells_m=cells)
+    sel, k, degree = grown
     fit = _selected_fit(sel, k, degree, config)
+    if fit.degree >= 2 and config.curve_against_lines:
+        lines = _grow_windows(rel, y, predicted, k_of_peak, reach, config, 1)
+        if not isinstance(lines, FollowedRow):
+            line_fit = _selected_fit(*lines, config)
+            if _window_loss(line_fit, rel, config) < _window_loss(fit, rel, config):
+                sel, k, degree = lines
+                fit = line_fit
+    on_row = k == 0
     # the followed row as a polynomial in y − y_ref over the cells and the reference point
     span = (min(float(sel[:, 1].min()), 0.0), max(float(sel[:, 1].max()), 0.0))
     coeffs = _row_polynomial(fit, 0, span)
