@@ -9,7 +9,8 @@
    second detection of a crop is a false one; recall over the crops whose stem is in
    view); stem MAE (mm, pixel error mapped through the fitted ground plane, as 003_ §4.3;
    per true plant its nearest crop detection, errors of 0.1 m or more left out and
-   counted).
+   counted). The pipeline is given the beds' planting distance (0.3 m, --plant-spacing;
+   planting.plant_spacing_m has no default), as a weeder's operator enters it.
 2. CWFID (Haug & Ostermann 2014; research-only licence, evaluation only): vegetation IoU
    by k-fold CV of the per-pixel classifier against ExG+Otsu and a CV-tuned fixed raw ExG
    threshold; crop/weed classification of the annotated plants (2D shape and colour
@@ -88,6 +89,15 @@ EVAL_SEED = 50_000  # evaluation scenes; the classifier trains on seeds 60_000+
 TRAIN_SEED = 60_000
 COLOUR_SEED = 70_000  # per-crop Eq. 6 colour model (003_ fitted one per crop)
 COLOUR_SCENES = 3
+#: the beds' in-row planting distance (WeedingSceneConfig.plant_spacing_m, 003_'s 0.3 m),
+#: given to the pipeline as a weeder's operator enters it (--plant-spacing none: not given)
+PLANT_SPACING_M: float | None = 0.3
+
+
+def _planted(cfg: WeedingConfig) -> WeedingConfig:
+    """``cfg`` with the beds' planting distance (PLANT_SPACING_M)."""
+    return cfg.replace(planting=cfg.planting.replace(
+        plant_spacing_m=PLANT_SPACING_M).model_dump())
 
 
 # --- 1. synthetic beds ------------------------------------------------------------------
@@ -118,7 +128,7 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
         t0 = time.perf_counter()
         colour = scene_colour_model(COLOUR_SCENES, crop, COLOUR_SEED)
         if default_model:  # the shipped classifier (canopy features, seeds 920 000+)
-            base = WeedingConfig()
+            base = _planted(WeedingConfig())
             clf = default_classifier(crop)
             if stem_from is not None:
                 base = base.replace(extraction=base.extraction.replace(
@@ -136,7 +146,7 @@ def synthetic(scenes_per_cell: int, train_scenes: int, crops: list[str],
                     crop_spacing_m=spacing).model_dump())
             print(f"\n[{crop}] shipped default classifier: {clf.trained_on}")
         else:
-            base = WeedingConfig(extract_leaves=True)
+            base = _planted(WeedingConfig(extract_leaves=True))
             X, y, _ = scene_training_set(train_scenes, crop, TRAIN_SEED, base)
             clf_cfg = ClassifierConfig()
             print(f"\n[{crop}] classifier training set: {len(y)} plants ({int(y.sum())} "
@@ -407,7 +417,7 @@ def tracked_passes(scenes_per_cell: int, crops: list[str], frames: int, step_m: 
     from cropsight.weeding import StemTracker, ground_pose_in_world
 
     for crop in crops:
-        pipe = WeedingPipeline(WeedingConfig(default_crop=crop),
+        pipe = WeedingPipeline(_planted(WeedingConfig(default_crop=crop)),
                                colour_model=scene_colour_model(COLOUR_SCENES, crop, COLOUR_SEED))
         rows: dict[str, dict[int, list[float]]] = {
             k: {} for k in ("per frame, frame 0", "per frame, all frames", "tracked, all",
@@ -591,7 +601,8 @@ def speed(repeats: int) -> None:
     print(f"\nspeed on one {frame.color.shape[1]}x{frame.color.shape[0]} frame, median of "
           f"{repeats} (load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores):")
     for leaves, crop in ((False, None), (False, "lettuce"), (True, None)):
-        pipe = WeedingPipeline(WeedingConfig(extract_leaves=leaves, default_crop=crop))
+        pipe = WeedingPipeline(_planted(WeedingConfig(extract_leaves=leaves,
+                                                      default_crop=crop)))
         pipe.process(frame)
         ts, cpu = [], []
         for _ in range(repeats):
@@ -646,6 +657,9 @@ def main() -> None:
                     "extraction.stem_view_truncation (crowns cut by the view)")
     ap.add_argument("--rows", action="store_true",
                     help="synthetic beds with --default-model: planting-row prior on")
+    ap.add_argument("--plant-spacing", default="0.3",
+                    help="the beds' planting distance given to the pipeline, m (synth, "
+                         "tracked, speed), or none")
     ap.add_argument("--crop-spacing", type=float, default=None,
                     help="synthetic beds with --default-model: extraction.crop_spacing_m")
     ap.add_argument("--pass-frames", type=int, default=5,
@@ -653,6 +667,8 @@ def main() -> None:
     ap.add_argument("--pass-step", type=float, default=0.1,
                     help="tracked section: travel between the frames of a pass, m")
     a = ap.parse_args()
+    global PLANT_SPACING_M
+    PLANT_SPACING_M = None if a.plant_spacing.lower() == "none" else float(a.plant_spacing)
     skip = set(a.skip.split(","))
     if "speed" not in skip:
         speed(a.repeats)

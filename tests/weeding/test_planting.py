@@ -76,18 +76,19 @@ def test_planting_grid_places_an_outlier_stem_by_its_row():
     est = true + rng.normal(0, 0.004, true.shape)
     est[3, 1] += 0.08
     sigma = np.full(5, 0.01)
-    out = planting_grid_stems(est, np.ones(5, bool), sigma, PlantingPriorConfig())
+    cfg = PlantingPriorConfig(plant_spacing_m=0.3)
+    out = planting_grid_stems(est, np.ones(5, bool), sigma, cfg)
     assert np.hypot(*(out[3] - true[3])) < 0.015
     # the good stems move little: the grid (jitter 0.025 m) is weaker than their 0.01 m
     assert np.all(np.hypot(*(out[[0, 1, 2, 4]] - est[[0, 1, 2, 4]]).T) < 0.006)
     # a missing plant in the row (a gap of two spacings) keeps the grid
     keep = [0, 1, 3, 4]
-    out2 = planting_grid_stems(est[keep], np.ones(4, bool), sigma[keep], PlantingPriorConfig())
+    out2 = planting_grid_stems(est[keep], np.ones(4, bool), sigma[keep], cfg)
     assert np.hypot(*(out2[2] - true[3])) < 0.015
 
 
 def test_planting_grid_leaves_other_spacings_weeds_and_short_rows_alone():
-    cfg = PlantingPriorConfig()
+    cfg = PlantingPriorConfig(plant_spacing_m=0.3)
     sigma = np.full(5, 0.01)
     # a row planted at 0.4 m (the config says 0.3): left as it is
     wide = _row(np.arange(5) * 0.4)
@@ -102,9 +103,12 @@ def test_planting_grid_leaves_other_spacings_weeds_and_short_rows_alone():
     assert np.array_equal(out[2], est[2])
     few = np.array([True, True, False, False, False])
     assert np.array_equal(planting_grid_stems(est, few, sigma, cfg), est)
-    # no planting distance configured: nothing changes
-    off = cfg.replace(plant_spacing_m=None)
-    assert np.array_equal(planting_grid_stems(est, np.ones(5, bool), sigma, off), est)
+    # no planting distance configured (the default): nothing changes
+    assert PlantingPriorConfig().plant_spacing_m is None
+    assert np.array_equal(planting_grid_stems(est, np.ones(5, bool), sigma), est)
+    # a row at 0.33 m: within 3 standard errors of 0.3 m, but more than 10 % off
+    off = _row(np.arange(5) * 0.33)
+    assert np.array_equal(planting_grid_stems(off, np.ones(5, bool), sigma, cfg), off)
 
 
 def test_planting_grid_bad_input():

@@ -30,9 +30,12 @@ def _errors(scene, config: WeedingConfig) -> np.ndarray:
 
 def test_the_grid_pulls_a_stem_its_crown_moved_toward_a_neighbour(late_broccoli):
     base = WeedingConfig()
-    without = _errors(late_broccoli, base.replace(
-        planting=base.planting.replace(plant_spacing_m=None).model_dump()))
-    with_grid = _errors(late_broccoli, base)
+    assert base.planting.plant_spacing_m is None
+    without = _errors(late_broccoli, base)
+    # the bed's planting distance given, as a weeder's operator enters it
+    spacing = late_broccoli.config.plant_spacing_m
+    with_grid = _errors(late_broccoli, base.replace(
+        planting=base.planting.replace(plant_spacing_m=spacing).model_dump()))
     assert without.size == with_grid.size >= 3
     assert without.max() > 40.0
     assert with_grid.max() < without.max() - 5.0

@@ -335,7 +335,7 @@ def bench_weeding(items: list[Any], setting: str) -> list[BenchRow]:
 
     # each scene is classified with the shipped classifier of its crop (003_ trains one per
     # species); the crop is the scene config's, redrawn from the item's seed
-    pipelines: dict[str, Any] = {}
+    pipelines: dict[tuple[str, float], Any] = {}
     modes = {m: WeedingPipeline(WeedingConfig().replace(segmentation={"mode": m}))
              for m in WEEDING_COMPARED_MODES}
     first = BENCH_FIRST_SEED["weeding"] + SETTING_SEED_STEP * SETTINGS.index(setting)
@@ -343,10 +343,13 @@ def bench_weeding(items: list[Any], setting: str) -> list[BenchRow]:
     extraction, stem = [], []
     counts = np.zeros(3, np.int64)  # true crops in view, matched crops, false detections
     for i, item in enumerate(items):
-        crop = weeding_scene(np.random.default_rng(first + i), setting, 1.0).crop
-        if crop not in pipelines:
-            pipelines[crop] = WeedingPipeline(WeedingConfig(default_crop=crop))
-        res = pipelines[crop].process(item.frame)
+        scene = weeding_scene(np.random.default_rng(first + i), setting, 1.0)
+        key = (scene.crop, scene.plant_spacing_m)
+        if key not in pipelines:
+            # the beds' planting distance, as the operator of a weeder enters it
+            pipelines[key] = WeedingPipeline(WeedingConfig(
+                default_crop=scene.crop, planting={"plant_spacing_m": scene.plant_spacing_m}))
+        res = pipelines[key].process(item.frame)
         success["auto"].append(weeding_segmentation_success(res.vegetation, item.labels))
         for m, pipe in modes.items():
             success[m].append(weeding_segmentation_success(pipe.process(item.frame).vegetation,

@@ -40,9 +40,11 @@ DEMO_SEED = 7
 SHEET_TILE_WIDTH_PX = 320
 #: the applications the demo runs, in order
 DEMO_APPS = ("harvest", "rows", "weeding", "greenhouse")
-#: per-app config of the demo runs (the synthetic weeding beds are broccoli: classify the
-#: plants with the shipped default broccoli classifier)
-DEMO_APP_CONFIGS: dict[str, dict] = {"weeding": {"default_crop": "broccoli"}}
+#: per-app config of the demo runs (the synthetic weeding beds are broccoli planted 0.3 m
+#: apart in the row: classify the plants with the shipped default broccoli classifier and
+#: give the planting distance, as a weeder's operator does)
+DEMO_APP_CONFIGS: dict[str, dict] = {"weeding": {
+    "default_crop": "broccoli", "planting": {"plant_spacing_m": 0.3}}}
 
 
 @dataclasses.dataclass(frozen=True)

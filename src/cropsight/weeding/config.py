@@ -430,11 +430,14 @@ class PlantingPriorConfig(StageConfig):
     )
     max_rows: int = Field(4, ge=1, description="rows fitted per frame at most")
     plant_spacing_m: float | None = Field(
-        0.3, gt=0,
-        description="in-row planting distance of the crop, m (003_ §2: 0.3 m); with it, each "
+        None, gt=0,
+        description="in-row planting distance of the crop, m (003_ §2: 0.3 m), as the "
+        "operator of an intra-row weeder enters it (Tillett et al. 2008); with it, each "
         "row's crop stems are fused with their planting grid (planting.planting_grid_stems; "
-        "rows whose stems keep another spacing are left alone); None = no grid. Set it to "
-        "the transplanter's spacing, as intra-row weeders ask (Tillett et al. 2008)",
+        "rows whose stems keep another spacing are left alone). None = no grid: there is "
+        "no default, because a frame's three or four crops cannot tell a 10 % wrong "
+        "spacing from jitter (synthetic broccoli beds planted at 0.33 m: stem MAE 14.5 mm "
+        "without the grid, 13.5 with 0.33 m, 19.3 with 0.3 m)",
     )
     plant_jitter_m: float = Field(
         0.025, gt=0,
@@ -448,6 +451,13 @@ class PlantingPriorConfig(StageConfig):
         "and for one the view cuts, m (1.25 × the MAE is a normal error's σ; synthetic "
         "training beds, seeds 940 000+, without the grid: broccoli 9.8 / 19.2 mm, lettuce "
         "4.3 / 10.0 mm, so between the two crops)",
+    )
+    grid_spacing_tolerance: float = Field(
+        0.1, gt=0,
+        description="planting grid: a row whose inlier stems keep a gap (fitted freely) "
+        "further than this share of plant_spacing_m from it is left alone (ratio; beds "
+        "planted at 0.35 m with a 0.3 m grid: broccoli stem MAE 25.2 mm without this test, "
+        "18.4 with it, 17.0 without the grid)",
     )
     grid_outlier_sigmas: float = Field(
         3.0, gt=0,

@@ -171,8 +171,10 @@ def planting_grid_stems(stems_xy_m: np.ndarray, is_crop: np.ndarray, stem_sigma_
     row line, from the same crops) then weighs the estimate (robust weight / σ²) against
     the grid (1 / jitter²). A row with more than one outlier or fewer than
     ``min_row_crops`` inliers, or whose gap fitted freely to the inliers differs from
-    ``plant_spacing_m`` by more than ``grid_outlier_sigmas`` of its standard error, is left
-    as it is (it keeps another spacing).
+    ``plant_spacing_m`` by more than ``grid_outlier_sigmas`` of its standard error or by
+    more than ``grid_spacing_tolerance`` of the spacing, is left as it is (it keeps another
+    spacing: three or four crops in view cannot tell 0.35 m from 0.3 m by their scatter
+    alone).
     """
     cfg = config if config is not None else PlantingPriorConfig()
     stems = np.asarray(stems_xy_m, np.float64)
@@ -223,7 +225,8 @@ def planting_grid_stems(stems_xy_m: np.ndarray, is_crop: np.ndarray, stem_sigma_
         A = np.stack([np.ones(int(inl.sum())), k[inl]], axis=1) / np.sqrt(vi)[:, None]
         coef, *_ = np.linalg.lstsq(A, t[inl] / np.sqrt(vi), rcond=None)
         cov = np.linalg.pinv(A.T @ A)
-        if not np.isfinite(coef[1]) or abs(coef[1] - g) > c_t * np.sqrt(max(cov[1, 1], 0)):
+        if not np.isfinite(coef[1]) or abs(coef[1] - g) > min(
+                c_t * np.sqrt(max(cov[1, 1], 0)), cfg.grid_spacing_tolerance * g):
             continue
         w_est = np.maximum(w, 1e-9) / s2
         w_grid = 1.0 / jit2
