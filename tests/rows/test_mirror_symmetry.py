@@ -42,12 +42,14 @@ def frames():
     return out
 
 
-def test_mirrored_frame_gives_opposite_psi_and_e(frames):
-    # rows.follow's crop sample (every 2nd column from column 0) is not mirror-symmetric
-    # either (another module; see the report of issue #6): all its pixels here, so only
-    # the rest of the step is tested. Before the soil fit sampled mirror-symmetric columns
-    # these two frames differed by 0.037° / 0.040° in ψ and 0.6 / 0.9 mm in e
-    config = RowsConfig(follow={"sample_stride_px": 1})
+@pytest.mark.parametrize("stride", [1, 2])
+def test_mirrored_frame_gives_opposite_psi_and_e(frames, stride):
+    # before the soil fit sampled mirror-symmetric columns these two frames differed by
+    # 0.037° / 0.040° in ψ and 0.6 / 0.9 mm in e (stride 1); with follow's default stride 2
+    # the crop sample took columns 0, 2, … 318 of 320 and the heading histogram's bins sat
+    # 0.9 mm off x' = 0: up to 0.716° / 1.36 cm apart on bench_rows' 640×480 open-loop
+    # frames (these two agreed even so: the unit tests below are the ones that fail)
+    config = RowsConfig(follow={"sample_stride_px": stride})
     for frame, disparity in frames:
         a = process(frame, config=config, disparity=disparity)
         mirrored, mirrored_disparity = _mirrored(frame, disparity)
@@ -60,7 +62,7 @@ def test_mirrored_frame_gives_opposite_psi_and_e(frames):
 
 def test_mirrored_frame_mirrors_the_paper_navigation_parameters(frames):
     # 002_'s 4×4 elevation dilation has no centre pixel (OpenCV anchors it at (2, 2): a
-    # blob grows 2 px left, 1 px right), so an odd element is used for this test
+    # blob grows 1 px left, 2 px right), so an odd element is used for this test
     config = RowsConfig(elevation={"dilation_px": 5})
     w = frames[0][0].shape[1]
     for frame, disparity in frames:
@@ -145,3 +147,42 @@ def test_run_middle_is_mirror_symmetric():
                 assert a <= m <= b and abs(2 * m - (a + b)) <= 1
                 if a + b != width - 1:  # a run centred on the image has no nearer middle
                     assert _run_middle(width - 1 - b, width - 1 - a, width) == width - 1 - m
+
+
+def test_heading_histogram_bins_are_symmetric_about_zero():
+    from cropsight.rows.config import FollowConfig
+    from cropsight.rows.follow import _heading_and_rows
+
+    rng = np.random.default_rng(5)
+    cells = np.column_stack([rng.uniform(-1, 1, 200), rng.uniform(0.5, 4, 200),
+                             rng.uniform(0.05, 0.3, 200)])
+    for half_width in (1.5, 1.23):  # reach a whole number of cells or not
+        cfg = FollowConfig(window_half_width_m=half_width)
+        _, hist, centres = _heading_and_rows(cells, 0.0, cfg)
+        assert centres == pytest.approx(-centres[::-1], abs=1e-9)
+        mirrored = cells * [-1.0, 1.0, 1.0]
+        _, hist_m, _ = _heading_and_rows(mirrored, 0.0, cfg)
+        assert hist_m == pytest.approx(hist[::-1], abs=1e-9)
+
+
+def test_crop_cells_of_a_mirrored_frame_are_mirrored():
+    from cropsight.camera import camera_pose
+    from cropsight.rows.config import FollowConfig
+    from cropsight.rows.follow import crop_ground_cells
+
+    rng = np.random.default_rng(8)
+    h, w = 40, 64  # stride 2: [::2] took columns 0 … 62, the mirror image's 63 … 1
+    T = camera_pose(1.0, 40.0)
+    u, v = np.meshgrid(np.arange(w) - (w - 1) / 2, np.arange(h, 0, -1))
+    # each pixel sees a plant top on a ground grid (x 1.3 cm per column, y 5 cm per row)
+    g = np.stack([0.013 * u, 0.4 + 0.05 * v, rng.uniform(0.01, 0.2, (h, w))], axis=-1)
+    T_cg = np.linalg.inv(T)
+    pts = (g @ T_cg[:3, :3].T + T_cg[:3, 3]).astype(np.float32)
+    crop = rng.random((h, w)) < 0.6
+    cfg = FollowConfig(min_crop_height_m=0.0)
+    a = crop_ground_cells(pts, crop, T, cfg)
+    mirrored = np.ascontiguousarray((pts * np.float32([-1.0, 1.0, 1.0]))[:, ::-1])
+    b = crop_ground_cells(mirrored, np.ascontiguousarray(crop[:, ::-1]), T, cfg)
+    assert a.shape[0] > 50
+    order = lambda c: c[np.lexsort((np.round(c[:, 1], 6), np.round(c[:, 0], 6)))]  # noqa: E731
+    assert order(b * [-1.0, 1.0, 1.0]) == pytest.approx(order(a), abs=1e-6)

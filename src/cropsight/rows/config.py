@@ -81,7 +81,12 @@ class ElevationConfig(StageConfig):
     band_high_factor: float = Field(
         3.0, gt=0, description="Eq. 3 upper bound as a multiple of h_c (002_ prints 3/2), ratio"
     )
-    dilation_px: int = Field(4, ge=1, description="square dilation element (002_: 4×4), px")
+    dilation_px: int = Field(
+        4, ge=1, description="square dilation element (002_ §3.1: 4×4, kept as the paper's "
+        "parameter). An even element has no centre pixel (OpenCV anchors it at k/2: a blob "
+        "grows k/2 − 1 px left and up, k/2 right and down: 4×4 1 and 2), so a frame and its mirror "
+        "image give 002_'s O one pixel apart; an odd size (5) is mirror-symmetric, px",
+    )
 
 
 class EdgeConfig(StageConfig):

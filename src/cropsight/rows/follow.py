@@ -42,6 +42,7 @@ import numpy as np
 
 from cropsight.errors import InputError
 from cropsight.rows.config import FollowConfig
+from cropsight.rows.ground import mirror_symmetric_columns
 from cropsight.units import deg_to_rad, rad_to_deg
 
 __all__ = ["FollowedRow", "GroundCellHistory", "crop_ground_cells", "fit_followed_row"]
@@ -182,7 +183,10 @@ def crop_ground_cells(
     if crop.shape != points_camera.shape[:2]:
         raise InputError(f"crop mask {crop.shape} and points {points_camera.shape[:2]} differ")
     s = config.sample_stride_px
-    pts = points_camera[::s, ::s][crop[::s, ::s]]
+    # mirror-symmetric columns (as the soil fit samples them): [::s] starts at column 0,
+    # so a scene and its mirror image gave other cells
+    cols = mirror_symmetric_columns(crop.shape[1], s)
+    pts = points_camera[::s][:, cols][crop[::s][:, cols]]
     T = np.asarray(T_ground_camera, dtype=np.float32)
     g = pts @ T[:3, :3].T + T[:3, 3]
     c = config.cell_m
@@ -298,15 +302,23 @@ def _heading_and_rows(cells: np.ndarray, y_ref: float, config: FollowConfig):
     x, y = cells[:, 0], cells[:, 1]
     w = cells[:, 2] * np.exp(-np.maximum(y - y_ref, 0.0) / config.near_weight_length_m)
     shear = x[None, :] - slopes[:, None] * (y - y_ref)[None, :]
+    # a whole number of cells either side of x' = 0, so the bins lie symmetric about it
     reach = config.window_half_width_m + abs(float(slopes[-1])) * config.window_far_m
-    nb = int(math.ceil(2 * reach / c)) + 1
+    reach = c * math.ceil(reach / c)
+    nb = int(round(2 * reach / c))
     bins = np.clip(np.floor((shear + reach) / c), 0, nb - 1).astype(np.intp)
     flat = (bins + nb * np.arange(slopes.size)[:, None]).ravel()
     hist = np.bincount(flat, weights=np.tile(w, slopes.size), minlength=slopes.size * nb)
     hist = hist.reshape(slopes.size, nb)
-    sharp = (hist * hist).sum(axis=1)
-    best = int(np.argmax(sharp))
-    smooth = np.convolve(hist[best], HISTOGRAM_KERNEL, mode="same")
+    # sharpness of the smoothed histograms: the cells lie on the cell_m grid, so on the
+    # raw bins a slope whose shear steps a simple fraction of a bin per cell (tan 14°: ¼)
+    # stacks them in fewer bins and wins by aliasing, not by fitting the rows (a 5 m
+    # radius test row: 14° or 19° by a 2 mm shift of the bins; smoothed 15–16°)
+    h = HISTOGRAM_KERNEL.size // 2
+    padded = np.pad(hist, ((0, 0), (h, h)))
+    smoothed = sum(kw * padded[:, j:j + nb] for j, kw in enumerate(HISTOGRAM_KERNEL))
+    best = int(np.argmax((smoothed * smoothed).sum(axis=1)))
+    smooth = smoothed[best]
     centres = -reach + (np.arange(nb) + 0.5) * c
     return float(slopes[best]), smooth, centres
 
