@@ -11,6 +11,7 @@ from cropsight.errors import InputError
 from cropsight.weeding.config import ToolConfig
 from cropsight.weeding.stems import (
     canopy_top_stems,
+    crown_points,
     crown_spreads,
     footprint_stems,
     ground_to_tool,
@@ -296,3 +297,20 @@ def test_crown_spread_floor_for_a_crown_cut_past_its_middle():
                               out, spread_floor_m=np.ones(2))
     assert np.isnan(crown_spreads(labels, cloud.xyz, np.zeros_like(cloud.valid), 1, ground,
                                   1.0)).all()
+
+
+def test_crown_points_computed_once_give_the_same_spread_and_fit():
+    view = np.ones(CAMERA.shape, bool)
+    dist, out = view_distance(view)
+    depth, labels, _ = _cut_crown(CAMERA.height - 6.0)
+    cloud = Cloud.from_depth(depth, CAMERA)
+    ground = fit_ground(cloud)
+    args = (labels, cloud.xyz, cloud.valid, 1, ground)
+    pts = crown_points(*args, 0.5, 3.0)
+    np.testing.assert_array_equal(crown_spreads(*args, 0.5, 3.0, points=pts),
+                                  crown_spreads(*args, 0.5, 3.0))
+    alone = truncated_crown_stems(*args, CAMERA, 0.5, dist, out, height_power=3.0)
+    shared = truncated_crown_stems(*args, CAMERA, 0.5, dist, out, height_power=3.0,
+                                   points=pts)
+    np.testing.assert_array_equal(alone[0], shared[0])
+    assert np.isfinite(alone[0]).all()

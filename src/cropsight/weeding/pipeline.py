@@ -23,6 +23,7 @@ from cropsight.weeding.result import Plant, WeedingResult
 from cropsight.weeding.segmentation import segment_vegetation
 from cropsight.weeding.stems import (
     canopy_top_stems,
+    crown_points,
     crown_spreads,
     footprint_stems,
     ground_to_tool,
@@ -234,12 +235,15 @@ class WeedingPipeline:
             elif cfg.extraction.stem_view_truncation:
                 dist, out = self._view_distance(lab.shape)
                 floor = None
+                crown = crown_points(lab, cloud.xyz, cloud.valid, k, ground,
+                                     cfg.extraction.stem_top_share,
+                                     cfg.extraction.stem_height_power)
                 if cfg.extraction.stem_spread_from_whole and np.isfinite(prob).any():
                     # a crown the view cuts spreads at least like the crops seen whole
                     called = prob > cfg.classifier.crop_threshold
                     spread = crown_spreads(lab, cloud.xyz, cloud.valid, k, ground,
                                            cfg.extraction.stem_top_share,
-                                           cfg.extraction.stem_height_power)
+                                           cfg.extraction.stem_height_power, points=crown)
                     ref = spread[called & ~cut_by_view & np.isfinite(spread)]
                     if ref.size:
                         floor = np.where(called & cut_by_view, float(np.median(ref)), 0.0)
@@ -247,7 +251,8 @@ class WeedingPipeline:
                     lab, cloud.xyz, cloud.valid, k, ground, camera,
                     cfg.extraction.stem_top_share, dist, out,
                     cfg.extraction.stem_truncation_reach_sigmas,
-                    height_power=cfg.extraction.stem_height_power, spread_floor_m=floor)
+                    height_power=cfg.extraction.stem_height_power, spread_floor_m=floor,
+                    points=crown)
                 if (cfg.extraction.stem_row_ends and cfg.planting.enabled
                         and np.isfinite(prob).any()):
                     # leaves of a neighbour past the row's end in view leave the end crop

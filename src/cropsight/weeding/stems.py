@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -26,6 +27,8 @@ __all__ = [
     "view_distance",
     "truncated_crown_stems",
     "crown_spreads",
+    "crown_points",
+    "CrownPoints",
     "stems_to_ground",
     "ground_to_tool",
     "segment_weights",
@@ -106,6 +109,29 @@ def canopy_top_stems(
     return stems_g, _ground_to_pixels(stems_g, T, camera)
 
 
+class CrownPoints(NamedTuple):
+    """The crown points of :func:`crown_points`: ``T_ground_camera`` (4, 4) and, per point,
+    ``ids`` plant id, ``ground_m`` (N, 3) ground-frame xyz, ``weights``, ``rows``, ``cols``."""
+
+    T_ground_camera: np.ndarray
+    ids: np.ndarray
+    ground_m: np.ndarray
+    weights: np.ndarray
+    rows: np.ndarray
+    cols: np.ndarray
+
+
+def crown_points(labels: np.ndarray, xyz_camera: np.ndarray, valid: np.ndarray, count: int,
+                 ground: GroundFit, top_share: float, height_power: float = 0.0,
+                 caller: str = "crown_points") -> CrownPoints:
+    """The crown of each plant: its highest ``top_share`` of valid points, weighted by
+    pixel ground area (∝ z²) times the height above the plane (floored at 1 mm) to
+    ``height_power``; arguments as for :func:`canopy_top_stems`. Compute once and hand to
+    :func:`crown_spreads` and :func:`truncated_crown_stems` of the same labels."""
+    return CrownPoints(*_top_points(labels, xyz_camera, valid, count, ground, top_share,
+                                    caller, height_power))
+
+
 def _top_points(labels, xyz_camera, valid, count, ground, top_share, caller, height_power=0.0):
     """The highest ``top_share`` of each plant's valid points: T_ground_camera (4, 4) and,
     per point, plant id, ground-frame xyz (m), weight (pixel ground area ∝ z², times the
@@ -181,6 +207,7 @@ def truncated_crown_stems(
     ground: GroundFit, camera: Intrinsics, top_share: float,
     view_dist_px: np.ndarray, view_out: np.ndarray, reach_sigmas: float = 3.0,
     iterations: int = 16, height_power: float = 0.0, spread_floor_m: np.ndarray | None = None,
+    points: CrownPoints | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Crown stems (:func:`canopy_top_stems`) that account for the view cutting the crown.
 
@@ -197,7 +224,9 @@ def truncated_crown_stems(
             that the view cuts near its middle shows only its narrow inner side, whose
             spread along the edge is less than the crown's (a compact crown is no normal),
             and with too small a σ the fit moves the stem too little; see
-            :func:`crown_spreads` for the spread of the plants seen whole.
+            :func:`crown_spreads` for the spread of the plants seen whole;
+        points: :func:`crown_points` of the same labels, top_share and height_power, when
+            the caller has them already (:func:`crown_spreads` took them).
 
     A crown near the edge of the view is only seen on its inner side: a point at height z
     is in view only up to the edge of the view at z, which for a tall plant near the image
@@ -215,8 +244,9 @@ def truncated_crown_stems(
     if view_dist_px.shape != labels.shape or view_out.shape != labels.shape + (2,):
         raise InputError(f"view distance {view_dist_px.shape} and direction {view_out.shape} "
                          f"must describe the labels' (H, W) = {labels.shape} grid")
-    T, ids, g, w, rr, cc = _top_points(labels, xyz_camera, valid, count, ground, top_share,
-                                       "truncated_crown_stems", height_power)
+    T, ids, g, w, rr, cc = points if points is not None else crown_points(
+        labels, xyz_camera, valid, count, ground, top_share, height_power,
+        "truncated_crown_stems")
     stems_g = _weighted_centres(ids, g, w, count)
     if ids.size == 0:
         return stems_g, _ground_to_pixels(stems_g, T, camera)
@@ -290,13 +320,15 @@ def truncated_crown_stems(
 def crown_spreads(
     labels: np.ndarray, xyz_camera: np.ndarray, valid: np.ndarray, count: int,
     ground: GroundFit, top_share: float, height_power: float = 0.0,
+    points: CrownPoints | None = None,
 ) -> np.ndarray:
     """(K,) isotropic spread σ of each plant's crown on the ground, m (NaN without points):
     the root of half the weighted mean squared distance of the crown points of
     :func:`canopy_top_stems` (same ``top_share`` and ``height_power``) from their centroid.
+    ``points``: :func:`crown_points` of the same arguments, when the caller has them.
     """
-    _, ids, g, w, _, _ = _top_points(labels, xyz_camera, valid, count, ground, top_share,
-                                     "crown_spreads", height_power)
+    _, ids, g, w, _, _ = points if points is not None else crown_points(
+        labels, xyz_camera, valid, count, ground, top_share, height_power, "crown_spreads")
     c = _weighted_centres(ids, g, w, count)
     m = count + 1
     centre = np.vstack([np.zeros((1, 3)), c])
