@@ -26,6 +26,7 @@ from cropsight.weeding.stems import (
     crown_points,
     crown_spreads,
     footprint_stems,
+    ground_to_pixels,
     ground_to_tool,
     stems_to_ground,
     truncated_crown_stems,
@@ -294,10 +295,9 @@ class WeedingPipeline:
             if moved.any():
                 p_ground = p_ground.copy()
                 p_ground[moved] = np.column_stack([fused[moved], np.zeros(int(moved.sum()))])
-                T_cam = np.linalg.inv(np.asarray(ground.T_ground_camera, np.float64))
                 stems_px = stems_px.copy()
-                stems_px[moved] = camera.project(p_ground[moved] @ T_cam[:3, :3].T
-                                                 + T_cam[:3, 3])
+                stems_px[moved] = ground_to_pixels(
+                    p_ground[moved], np.asarray(ground.T_ground_camera, np.float64), camera)
         p_tool = ground_to_tool(p_ground, cfg.tool)
         # canopy radius: bounding circle of the plant's points on the ground plane
         T = ground.T_ground_camera

@@ -30,6 +30,7 @@ __all__ = [
     "crown_points",
     "CrownPoints",
     "stems_to_ground",
+    "ground_to_pixels",
     "ground_to_tool",
     "segment_weights",
     "IrlsCentre",
@@ -106,7 +107,7 @@ def canopy_top_stems(
     T, ids, g, w, _, _ = _top_points(labels, xyz_camera, valid, count, ground, top_share,
                                      "canopy_top_stems", height_power)
     stems_g = _weighted_centres(ids, g, w, count)
-    return stems_g, _ground_to_pixels(stems_g, T, camera)
+    return stems_g, ground_to_pixels(stems_g, T, camera)
 
 
 class CrownPoints(NamedTuple):
@@ -249,7 +250,7 @@ def truncated_crown_stems(
         "truncated_crown_stems")
     stems_g = _weighted_centres(ids, g, w, count)
     if ids.size == 0:
-        return stems_g, _ground_to_pixels(stems_g, T, camera)
+        return stems_g, ground_to_pixels(stems_g, T, camera)
     m = count + 1
     z = xyz_camera[rr, cc, 2].astype(np.float64)
     centre = np.vstack([np.zeros((1, 3)), stems_g])  # row = plant id
@@ -263,7 +264,7 @@ def truncated_crown_stems(
     fit &= spread > 0
     pick = fit[ids]
     if not pick.any():
-        return stems_g, _ground_to_pixels(stems_g, T, camera)
+        return stems_g, ground_to_pixels(stems_g, T, camera)
     ids, d, w, margin, z, near = ids[pick], d[pick], w[pick], margin[pick], z[pick], near[pick]
     rr, cc = rr[pick], cc[pick]
     # outward direction across the edge on the ground: the mean image direction at the
@@ -314,7 +315,7 @@ def truncated_crown_stems(
     shift = np.where(ok, mu, 0.0)[1:]
     moved = ok[1:]
     stems_g[moved, :2] += shift[moved, None] * normal[1:][moved, :2]
-    return stems_g, _ground_to_pixels(stems_g, T, camera)
+    return stems_g, ground_to_pixels(stems_g, T, camera)
 
 
 def crown_spreads(
@@ -339,9 +340,10 @@ def crown_spreads(
     return np.where(total[1:] > 0, out, np.nan)
 
 
-def _ground_to_pixels(stems_g: np.ndarray, T_ground_camera: np.ndarray, camera: Intrinsics
+def ground_to_pixels(stems_g: np.ndarray, T_ground_camera: np.ndarray, camera: Intrinsics
                       ) -> np.ndarray:
-    """(K, 3) ground-frame m → (K, 2) pixels (u, v)."""
+    """(K, 3) ground-frame m → (K, 2) pixels (u, v), pinhole (the inverse of
+    :func:`stems_to_ground` for points on the plane)."""
     T_cg = np.linalg.inv(T_ground_camera)
     pc = stems_g @ T_cg[:3, :3].T + T_cg[:3, 3]
     with np.errstate(invalid="ignore", divide="ignore"):
