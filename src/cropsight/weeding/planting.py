@@ -159,8 +159,8 @@ def planting_grid_stems(stems_xy_m: np.ndarray, is_crop: np.ndarray, stem_sigma_
     Args:
         stems_xy_m: (K, 2) ground-frame x, y, m (NaN = none); is_crop: (K,) bool;
         stem_sigma_m: (K,) standard error of each stem estimate, m; config: the row fit,
-            ``plant_spacing_m`` (None: nothing changes), ``plant_jitter_m`` and
-            ``grid_outlier_sigmas``.
+            ``plant_spacing_m`` (None: nothing changes), ``plant_jitter_m``,
+            ``grid_outlier_sigmas`` and ``grid_spacing_tolerance``.
 
     Per row (at least ``min_row_crops`` crops): a crop's position along the row is
     ``a + k · spacing`` (k its place in the row, counting missing plants) plus planting
