@@ -349,3 +349,58 @@ def test_goal_circles_not_used_on_s_rows():
         assert row.curved
         goals.append(row.goal_point_m(1.0, 0.0, local_width_m=1.0))
     assert goals[0] == goals[1]
+
+
+def test_cell_history_turns_cells_by_the_fitted_ground_heading():
+    # a camera pitched 38° on a vehicle that rolls 3° then −2° while it drives 0.3 m: the
+    # ground frame's y (the camera's level forward axis) turns ~4° on the vehicle between
+    # the frames, so the fixed mount yaw turns the carried cells about the camera foot
+    # (27 cm at 4 m); this frame's ground heading carries them within the 2 mm cells
+    from cropsight.rows.follow import ground_yaw_on_vehicle, mount_rotation
+
+    def rolled(x, y, heading_deg, roll_deg):
+        T = _pose(x, y, heading_deg)
+        r = math.radians(roll_deg)  # about the vehicle's forward axis
+        R_roll = np.array([[math.cos(r), 0.0, math.sin(r)], [0.0, 1.0, 0.0],
+                           [-math.sin(r), 0.0, math.cos(r)]])
+        T[:3, :3] = T[:3, :3] @ R_roll
+        return T
+
+    R_vc = mount_rotation(38.0)
+    level = np.eye(4)
+    level[:3, :3] = R_vc  # a level vehicle: the ground frame is the vehicle's, turned by the yaw
+    yawed = ground_yaw_on_vehicle(level, mount_rotation(38.0, 3.0))
+    assert yawed == pytest.approx(math.radians(3.0), abs=1e-9)
+
+    def ground_frames(T_wv):
+        T_wc = T_wv.copy()
+        T_wc[:3, :3] = T_wv[:3, :3] @ R_vc
+        T_wc[:3, 3] = T_wv[:3, :3] @ [0.0, 0.0, 1.0] + T_wv[:3, 3]
+        f = T_wc[:3, 2].copy()
+        f[2] = 0.0
+        f /= np.linalg.norm(f)
+        G = np.eye(4)  # T_world_ground: below the camera, y the level optical axis
+        G[:3, 0], G[:3, 1] = np.cross(f, [0.0, 0.0, 1.0]), f
+        G[:2, 3] = T_wc[:2, 3]
+        return G, np.linalg.inv(G) @ T_wc
+
+    poses = [rolled(0.0, 0.0, 1.0, 3.0), rolled(0.02, 0.3, 2.0, -2.0)]
+    (G0, T0), (G1, T1) = (ground_frames(T) for T in poses)
+    plants = np.array([[x, y, 0.0, 1.0] for x in (-0.6, 0.0, 0.6) for y in (1.0, 2.5, 4.0)])
+    seen = (np.linalg.inv(G0) @ plants.T).T[:, :2]
+    truth = (np.linalg.inv(G1) @ plants.T).T[:, :2]
+    cfg = FollowConfig(cell_m=0.002)
+    errors = {}
+    for name, kw in (("fixed", [{}, {}]),
+                     ("fitted", [dict(T_ground_camera=T0, R_vehicle_camera=R_vc),
+                                 dict(T_ground_camera=T1, R_vehicle_camera=R_vc)])):
+        hist = GroundCellHistory(cfg)
+        hist.merge(np.c_[seen, np.full(len(seen), 0.1)], poses[0],
+                   camera_height_m=float(T0[2, 3]), **kw[0])
+        out = hist.merge(np.zeros((0, 3)), poses[1], camera_height_m=float(T1[2, 3]), **kw[1])
+        errors[name] = max(float(np.min(np.hypot(*(out[:, :2] - p).T))) for p in truth)
+    assert errors["fixed"] > 0.1
+    assert errors["fitted"] < 0.002  # the 2 mm cells
+    with pytest.raises(InputError, match="finite"):
+        GroundCellHistory(cfg).merge(np.zeros((0, 3)), poses[0], T_ground_camera=np.eye(3),
+                                     R_vehicle_camera=R_vc)

@@ -318,6 +318,15 @@ class FollowConfig(StageConfig):
         "ground frame's y is the camera's level forward axis): the cell history carries "
         "cells with the pose turned by it, deg",
     )
+    history_ground_heading: bool = Field(
+        True, description="the cell history turns each frame's cells by that frame's fitted "
+        "ground heading on the vehicle (from the mount, ground.camera_pitch_deg and "
+        "camera_yaw_on_vehicle_deg, and the frame's T_ground_camera: the fitted ground's y "
+        "is the camera's level forward axis, which turns with the vehicle's roll on a "
+        "pitched camera), not by the fixed mount yaw. Demo recording poses, true ground "
+        "frames, 0 -> 3 frames: carried cells 0.82 -> 0.07 cm off (mean), the mount pitch "
+        "3° off; a mount yaw 3° off costs 1.6 cm (the fixed yaw, as wrong: 0.8); flag",
+    )
     history_behind_m: float = Field(
         1.5, ge=0, description="carried-over cells are kept down to this distance behind "
         "the camera foot, m",

@@ -23,7 +23,12 @@ from cropsight.rows.confidence import confidence_image
 from cropsight.rows.config import RowsConfig
 from cropsight.rows.edges import edge_contours
 from cropsight.rows.elevation import elevation_image, heights_above_ground
-from cropsight.rows.follow import GroundCellHistory, crop_ground_cells, fit_followed_row
+from cropsight.rows.follow import (
+    GroundCellHistory,
+    crop_ground_cells,
+    fit_followed_row,
+    mount_rotation,
+)
 from cropsight.rows.ground import ground_transform
 from cropsight.rows.instructions import instruction
 from cropsight.rows.navigation import navigation_parameters
@@ -178,9 +183,14 @@ def process(
     nav = navigation_parameters(conf, elev.grey > 0, height, intr, T, config.navigation)
     cells = crop_ground_cells(points, edges.vegetation, T, config.follow)
     if frame.pose is not None and config.follow.history_frames > 0:
+        mount = None
+        if config.follow.history_ground_heading:  # the fitted ground's heading on the vehicle
+            mount = mount_rotation(config.ground.camera_pitch_deg,
+                                   config.follow.camera_yaw_on_vehicle_deg)
         cells = state.cell_history.merge(cells, frame.pose, config.navigation.robot_offset_right_m,
                                          config.navigation.robot_offset_forward_m,
-                                         camera_height_m=float(T[2, 3]))
+                                         camera_height_m=float(T[2, 3]), T_ground_camera=T,
+                                         R_vehicle_camera=mount)
     row = fit_followed_row(cells, config.follow, x_ref_m=config.navigation.robot_offset_right_m,
                            y_ref_m=config.navigation.robot_offset_forward_m)
     debug = {}
