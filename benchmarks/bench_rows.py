@@ -163,6 +163,14 @@ def open_loop_wide(seeds_per_pose: int = 3, first_seed: int = 500) -> None:
               f"{first_seed + len(poses) - 1})", per_frame=False)
 
 
+def demo_rows_config(scene: RowsSceneConfig) -> RowsConfig:
+    """The rows stage's config with the mount of the recording's camera (``scene``: its yaw
+    on the vehicle, pitch and height), which the cell history carries the cells with."""
+    return RowsConfig(follow={"camera_yaw_on_vehicle_deg": scene.camera_yaw_deg},
+                      ground={"camera_pitch_deg": scene.camera_pitch_deg,
+                              "camera_height_m": scene.camera_height_m})
+
+
 def demo_scene(frames: int = 4) -> None:
     """ψ and e of ``cropsight demo``'s rows recording (straight rows, seed 7, 480×360, a
     vehicle driving with attitude jitter), exact disparity: each frame alone (no pose) and
@@ -174,11 +182,13 @@ def demo_scene(frames: int = 4) -> None:
     from cropsight.synth.export import synth_frames
 
     cfg = RowsSceneConfig(width_px=DEMO_WIDTH_PX, height_px=DEMO_WIDTH_PX * 3 // 4)
-    state = RowsState.for_config(RowsConfig())
+    rows = demo_rows_config(cfg)
+    state = RowsState.for_config(rows)
     for k, item in enumerate(synth_frames("rows", frames=frames, seed=DEMO_SEED, config=cfg)):
         disparity = item.disparity.astype(np.float32)
-        alone = process(dataclasses.replace(item.frame, pose=None), disparity=disparity)
-        carried = process(item.frame, state, disparity=disparity)
+        alone = process(dataclasses.replace(item.frame, pose=None), None, rows,
+                        disparity=disparity)
+        carried = process(item.frame, state, rows, disparity=disparity)
         psi_true = -float(item.truth["navigation_angle_deg"])
         e_true = float(item.truth["lateral_offset_m"])
         print(f"  demo rows frame {k}: true psi {psi_true:+.2f} deg e {100 * e_true:+.2f} cm; "
