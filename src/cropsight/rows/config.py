@@ -378,6 +378,24 @@ class FollowConfig(StageConfig):
         "gave the S steering error of the local fit alone (1.19°) and O 1.35° -> 1.09–1.10°, "
         "ratio",
     )
+    local_interpolation_degree: int = Field(
+        4, ge=2, le=4, description="degree of the local re-fit around the pure-pursuit goal "
+        "(steering.goal_local_width_m) once the followed row's cells reach "
+        "local_interpolation_reach_m ahead of the robot reference point (the cell history "
+        "has filled the ground under the robot: the goal is interpolated); before, a "
+        "quadratic. A quadratic with Gaussian weights of σ 1 m is biased at its centre by the "
+        "row's y⁴ term (one noise-free S row of 002_'s shape, cells from 1 m behind the "
+        "robot: goal up to 0.96 cm off, quartic 0.17). bench_closedloop steering error / "
+        "mean |e| / SD |e|, 2 -> 4: S 1.19° / 2.05 / 1.27 cm -> 1.16° / 1.85 / 1.24 cm, "
+        "held-out seeds 2001-2006 S 1.76° / 2.46 / 1.56 -> 1.68° / 2.27 / 1.52 (mean |e| "
+        "lower on all 12 S runs, the steering error on 7), O 1.11° -> 1.12° and held-out "
+        "0.85° -> 0.85° (|e| unchanged: the O goal is mostly on the concentric circles); a "
+        "cubic (S seeds 1001-1003): 1.13° -> 1.17°, count",
+    )
+    local_interpolation_reach_m: float = Field(
+        0.2, description="the followed row's cells reach the robot when the nearest lies "
+        "within this distance ahead of the reference point (or behind it), m",
+    )
     local_reassign_iterations: int = Field(
         2, ge=0, description="the joint local re-fit re-assigns every crop cell within 3σ "
         "of the goal to the nearest row of its own model this many times (the far part of "

@@ -52,7 +52,8 @@ __all__ = ["FollowedRow", "GroundCellHistory", "crop_ground_cells", "fit_followe
 HISTOGRAM_KERNEL = np.array([1.0, 2.0, 3.0, 2.0, 1.0]) / 9.0
 #: samples of the curve searched for the pure-pursuit goal point (1 mm steps over 1 m)
 GOAL_SAMPLES = 1001
-#: the local re-fit around the goal: a quadratic, from at least this many cells
+#: the local re-fit around the goal: a quadratic (config.local_interpolation_degree where
+#: the cell history reaches the robot), from at least this many cells
 LOCAL_FIT_DEGREE = 2
 LOCAL_FIT_MIN_CELLS = 12
 #: cells farther than this many σ of the local window from its centre are not re-assigned
@@ -114,7 +115,8 @@ class FollowedRow:
         return np.polyval(self.coeffs, np.asarray(y_m, dtype=np.float64) - self.y_ref_m)
 
     def local_coeffs(self, y_centre_m: float, width_m: float) -> np.ndarray:
-        """x(y − y_ref) quadratic (highest power first) re-fitted to the row's cells with
+        """x(y − y_ref) polynomial (highest power first; a quadratic, a quartic where the
+        cells reach the robot, :meth:`local_degree`) re-fitted to the row's cells with
         Gaussian weights of σ ``width_m`` around ``y_centre_m`` (ground y, m): the curve
         near one point, free of the far part's shape; the joint fit where too few cells.
 
@@ -122,19 +124,40 @@ class FollowedRow:
         once (:func:`_local_joint_fit`): the neighbours' plants average out the scatter of
         the followed row's few plants near the goal."""
         c = self.cells_m
+        degree = LOCAL_FIT_DEGREE
         if self.config is not None and c.shape[0]:
             # no wider than the row's cells reach behind the centre (without a cell history
             # the goal lies before the view: a wide window would extrapolate its far shape)
             behind = y_centre_m - float(c[:, 1].min())
             width_m = max(min(width_m, behind), min(width_m, self.config.local_min_width_m))
+            degree = self.local_degree()
         if c.shape[0] < LOCAL_FIT_MIN_CELLS or np.ptp(c[:, 1]) < width_m:
             return self.coeffs
         if (self.config is not None and self.config.local_fit_joint
                 and np.unique(self.fitted_rows).size >= 2):
             return _local_joint_fit(self.fitted_cells_m, self.fitted_rows, self.all_cells_m,
-                                    y_centre_m, width_m, self.y_ref_m, self.config)
+                                    y_centre_m, width_m, self.y_ref_m, self.config, degree)
         w = c[:, 2] * np.exp(-0.5 * ((c[:, 1] - y_centre_m) / width_m) ** 2)
-        return np.polyfit(c[:, 1] - self.y_ref_m, c[:, 0], LOCAL_FIT_DEGREE, w=np.sqrt(w))
+        return np.polyfit(c[:, 1] - self.y_ref_m, c[:, 0], degree, w=np.sqrt(w))
+
+    def local_degree(self) -> int:
+        """Degree of :meth:`local_coeffs`: ``config.local_interpolation_degree`` where the
+        followed row's cells reach ``config.local_interpolation_reach_m`` ahead of the
+        reference point or behind it (the cell history has filled the ground under the
+        robot: the goal lies between cells, on both sides), else LOCAL_FIT_DEGREE.
+
+        A quadratic fitted with Gaussian weights of σ around the goal is biased there by
+        the row's y⁴ term (x⁗ y⁴/24 → −3σ⁴·x⁗/24 at the centre; one noise-free S row of
+        002_'s shape, 0.5 m amplitude, 8 m wavelength, cells from 1 m behind the robot,
+        σ 1 m: goal up to 0.96 cm off, the quartic's 0.17); ahead of the nearest cells (no
+        history) a quartic would extrapolate the plants' scatter. Five such rows through
+        the joint re-fit along the row: 0.38 -> 0.47 cm mean (the turned frame, where S
+        rows are not sideways copies of one curve, limits it there)."""
+        c = self.cells_m
+        if (self.config is None or c.shape[0] == 0
+                or float(c[:, 1].min()) > self.y_ref_m + self.config.local_interpolation_reach_m):
+            return LOCAL_FIT_DEGREE
+        return self.config.local_interpolation_degree
 
     def goal_point_m(self, distance_m: float, x_ref_m: float = 0.0,
                      local_width_m: float = 0.0) -> tuple[float, float]:
@@ -618,22 +641,24 @@ def _row_polynomial(fit: _JointFit, k: int, y_span: tuple[float, float] = (0.0, 
 
 
 def _local_design(dy: np.ndarray, k: np.ndarray, per_row: bool,
-                  row_ids: np.ndarray | None = None) -> np.ndarray:
+                  row_ids: np.ndarray | None = None, degree: int = LOCAL_FIT_DEGREE
+                  ) -> np.ndarray:
     """Columns of the local multi-row model around the goal: a_0, then the spacing Δ (a_k =
     a_0 + kΔ) or, with ``row_ids``, each other row's own intercept offset; the shared dy …
-    dy^LOCAL_FIT_DEGREE, and (``per_row``) k·dy, k·dy²."""
+    dy^``degree``, and (``per_row``) k·dy, k·dy²."""
     if row_ids is None:
         cols = [np.ones_like(dy), k]
     else:
         cols = [np.ones_like(dy)] + [(k == r).astype(np.float64) for r in row_ids if r != 0]
-    cols += [dy ** p for p in range(1, LOCAL_FIT_DEGREE + 1)]
+    cols += [dy ** p for p in range(1, degree + 1)]
     if per_row:
         cols += [k * dy, k * dy * dy]
     return np.stack(cols, axis=1)
 
 
 def _local_model_fit(fitted: np.ndarray, rows: np.ndarray, pool: np.ndarray,
-                     row_ids: np.ndarray, width_m: float, config: FollowConfig) -> np.ndarray:
+                     row_ids: np.ndarray, width_m: float, config: FollowConfig,
+                     degree: int = LOCAL_FIT_DEGREE) -> np.ndarray:
     """The followed row's u(v) (highest power first) from an IRLS (Tukey) fit of
     :func:`_local_design` to cells (N, 3) u, v, weight centred on the window (v = 0 at its
     centre) with row index ``rows``, then to ``pool`` re-assigned to the nearest row of the
@@ -644,9 +669,9 @@ def _local_model_fit(fitted: np.ndarray, rows: np.ndarray, pool: np.ndarray,
     k = rows.astype(np.float64)
     w = fitted[:, 2] * np.exp(-0.5 * (v / width_m) ** 2)
     n_intercepts = 2 if own is None else 1 + int(np.count_nonzero(row_ids != 0))
-    coef = np.zeros(n_intercepts + LOCAL_FIT_DEGREE + (2 if per_row else 0))
+    coef = np.zeros(n_intercepts + degree + (2 if per_row else 0))
     for it in range(config.local_reassign_iterations + 1):
-        A = _local_design(v, k, per_row, own)
+        A = _local_design(v, k, per_row, own, degree)
         robust = np.ones_like(w)
         for _ in range(config.robust_iterations + 1):
             sw = np.sqrt(w * robust)
@@ -661,19 +686,19 @@ def _local_model_fit(fitted: np.ndarray, rows: np.ndarray, pool: np.ndarray,
         if it == config.local_reassign_iterations or pool.shape[0] <= A.shape[1]:
             break
         u, v = pool[:, 0], pool[:, 1]
-        pred = np.stack([_local_design(v, np.full_like(v, kk), per_row, own) @ coef
+        pred = np.stack([_local_design(v, np.full_like(v, kk), per_row, own, degree) @ coef
                          for kk in row_ids.astype(np.float64)], axis=1)
         nearest = np.argmin(np.abs(pred - u[:, None]), axis=1)
         inside = np.abs(pred[np.arange(v.size), nearest] - u) < config.band_half_width_m
         k = row_ids[nearest].astype(np.float64)
         w = pool[:, 2] * np.exp(-0.5 * (v / width_m) ** 2) * inside
     # the followed row (k = 0): u = a_0 + Σ c_p v^p, highest power first
-    return np.concatenate([coef[n_intercepts:n_intercepts + LOCAL_FIT_DEGREE][::-1], coef[:1]])
+    return np.concatenate([coef[n_intercepts:n_intercepts + degree][::-1], coef[:1]])
 
 
 def _local_joint_fit(fitted: np.ndarray, rows: np.ndarray, cells: np.ndarray,
                      y_centre_m: float, width_m: float, y_ref_m: float,
-                     config: FollowConfig) -> np.ndarray:
+                     config: FollowConfig, degree: int = LOCAL_FIT_DEGREE) -> np.ndarray:
     """The followed row's x(y − y_ref) (highest power first) near ``y_centre_m`` from every
     visible row: equally spaced rows whose slope and curvature may change linearly across
     them (k·dy, k·dy²), IRLS (Tukey) with Gaussian weights of σ ``width_m``.
@@ -697,12 +722,12 @@ def _local_joint_fit(fitted: np.ndarray, rows: np.ndarray, cells: np.ndarray,
         return np.column_stack([dx * ca - dy * sa, dx * sa + dy * ca, c[:, 2]])
 
     row = _local_model_fit(centred(fitted, 0.0, 0.0), rows, centred(pool, 0.0, 0.0),
-                           row_ids, width_m, config)
+                           row_ids, width_m, config, degree)
     x0, angle = 0.0, 0.0
     if config.local_fit_along_row:
         x0, angle = float(row[-1]), math.atan(float(row[-2]))
         row = _local_model_fit(centred(fitted, x0, angle), rows, centred(pool, x0, angle),
-                               row_ids, width_m, config)
+                               row_ids, width_m, config, degree)
     # the followed row (k = 0) sampled over the window, back in the ground frame, as a
     # polynomial in y − y_ref (within µm over ±LOCAL_POLY_SIGMAS σ, where the goal lies)
     v = np.linspace(-LOCAL_POLY_SIGMAS * width_m, LOCAL_POLY_SIGMAS * width_m,
