@@ -16,6 +16,7 @@ import numpy as np
 
 from cropsight.rows import RowsConfig, process
 from cropsight.rows.edges import edge_contours
+from cropsight.rows.follow import bin_ground_cells
 from cropsight.synth.rows import RowsSceneConfig, render_rows
 
 REPEATS = 15
@@ -62,18 +63,8 @@ def true_canopy_cells(sample, config: RowsConfig) -> np.ndarray:
     x_axis, y_axis = np.array([np.cos(yaw), -np.sin(yaw)]), np.array([np.sin(yaw), np.cos(yaw)])
     d = pts[seen, :2] - T[:2, 3]
     g = np.stack([d @ x_axis, d @ y_axis, plant[crop][seen]], axis=1)
-    x0, y0, cell = -f.window_half_width_m, f.window_near_m, f.cell_m
-    nx = int(np.ceil(2 * f.window_half_width_m / cell))
-    ny = int(np.ceil((f.window_far_m - f.window_near_m) / cell))
-    ix, iy = np.floor((g[:, 0] - x0) / cell), np.floor((g[:, 1] - y0) / cell)
-    keep = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
-    flat = (iy[keep] * nx + ix[keep]).astype(np.intp)
-    count = np.bincount(flat, minlength=nx * ny)
-    total = np.bincount(flat, weights=g[keep, 2], minlength=nx * ny)
-    occ = np.flatnonzero(count)
-    cy, cx = np.divmod(occ, nx)
-    return np.stack([x0 + (cx + 0.5) * cell, y0 + (cy + 0.5) * cell, total[occ] / count[occ]],
-                    axis=1)
+    return bin_ground_cells(g, f.window_half_width_m, f.window_near_m, f.window_far_m,
+                            f.cell_m)
 
 
 def mirrored_frame(frame, disparity: np.ndarray):

@@ -213,18 +213,28 @@ def crop_ground_cells(
     pts = points_camera[::s][:, cols][crop[::s][:, cols]]
     T = np.asarray(T_ground_camera, dtype=np.float32)
     g = pts @ T[:3, :3].T + T[:3, 3]
-    c = config.cell_m
-    x0, y0 = -config.window_half_width_m, config.window_near_m
-    nx = int(math.ceil(2 * config.window_half_width_m / c))
-    ny = int(math.ceil((config.window_far_m - config.window_near_m) / c))
     with np.errstate(invalid="ignore"):
-        ix = np.floor((g[:, 0] - x0) / c)
-        iy = np.floor((g[:, 1] - y0) / c)
-        keep = (g[:, 2] > config.min_crop_height_m) & (ix >= 0) & (ix < nx) & (iy >= 0) & (
-            iy < ny)
+        g = g[g[:, 2] > config.min_crop_height_m]
+    return bin_ground_cells(g, config.window_half_width_m, config.window_near_m,
+                            config.window_far_m, config.cell_m)
+
+
+def bin_ground_cells(points_m: np.ndarray, half_width_m: float, near_m: float, far_m: float,
+                     cell_m: float) -> np.ndarray:
+    """(N, 3) ground-frame x, y and a weight (m) → (M, 3) the occupied cells of the window
+    |x| ≤ ``half_width_m``, ``near_m`` ≤ y < ``far_m``: cell centre x, y and the mean
+    weight of its points (float64). The arithmetic keeps the points' dtype."""
+    c = cell_m
+    x0, y0 = -half_width_m, near_m
+    nx = int(math.ceil(2 * half_width_m / c))
+    ny = int(math.ceil((far_m - near_m) / c))
+    with np.errstate(invalid="ignore"):
+        ix = np.floor((points_m[:, 0] - x0) / c)
+        iy = np.floor((points_m[:, 1] - y0) / c)
+        keep = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
     flat = (iy[keep] * nx + ix[keep]).astype(np.intp)
     count = np.bincount(flat, minlength=nx * ny)
-    total = np.bincount(flat, weights=g[keep, 2].astype(np.float64), minlength=nx * ny)
+    total = np.bincount(flat, weights=points_m[keep, 2].astype(np.float64), minlength=nx * ny)
     occ = np.flatnonzero(count)
     cy, cx = np.divmod(occ, nx)
     return np.stack([x0 + (cx + 0.5) * c, y0 + (cy + 0.5) * c, total[occ] / count[occ]], axis=1)
@@ -352,20 +362,8 @@ class GroundCellHistory:
         """This frame's cells and the carried ones (M, 3) x, y, weight, re-binned."""
         cfg = self.config
         every = np.concatenate([cells, carried], axis=0)
-        c = cfg.cell_m
-        x0, y0 = -cfg.window_half_width_m, -cfg.history_behind_m
-        nx = int(math.ceil(2 * cfg.window_half_width_m / c))
-        ny = int(math.ceil((cfg.window_far_m + cfg.history_behind_m) / c))
-        ix = np.floor((every[:, 0] - x0) / c)
-        iy = np.floor((every[:, 1] - y0) / c)
-        keep = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
-        flat = (iy[keep] * nx + ix[keep]).astype(np.intp)
-        count = np.bincount(flat, minlength=nx * ny)
-        total = np.bincount(flat, weights=every[keep, 2], minlength=nx * ny)
-        occ = np.flatnonzero(count)
-        cy, cx = np.divmod(occ, nx)
-        return np.stack([x0 + (cx + 0.5) * c, y0 + (cy + 0.5) * c, total[occ] / count[occ]],
-                        axis=1)
+        return bin_ground_cells(every, cfg.window_half_width_m, -cfg.history_behind_m,
+                                cfg.window_far_m, cfg.cell_m)
 
 
 def _heading_and_rows(cells: np.ndarray, y_ref: float, config: FollowConfig):
