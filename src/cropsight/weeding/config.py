@@ -431,8 +431,9 @@ class PlantingPriorConfig(StageConfig):
     max_rows: int = Field(4, ge=1, description="rows fitted per frame at most")
     plant_spacing_m: float | None = Field(
         None, gt=0,
-        description="in-row planting distance of the crop, m (003_ §2: 0.3 m), as the "
-        "operator of an intra-row weeder enters it (Tillett et al. 2008); with it, each "
+        description="in-row planting distance of the crop, m (003_ §2: 0.3 m; the "
+        "intra-row weeder 003_ cites, Tillett et al. 2008, matches plants to their planting "
+        "grid), as the machine's operator knows it; with it, each "
         "row's crop stems are fused with their planting grid (planting.planting_grid_stems; "
         "rows whose stems keep another spacing are left alone). None = no grid: there is "
         "no default, because a frame's three or four crops cannot tell a 10 % wrong "

@@ -7,9 +7,10 @@ summed distance) is refined by least squares on those crops and taken as a row; 
 are removed and further rows are fitted while ``min_row_crops`` remain on one line. With
 fewer crops than that in the frame there is no row and nothing is rejected.
 
-Along a row, transplanted crops stand at the planting distance (003_ §2: 0.3 m), as the
-intra-row weeders that 003_ cites use it (Tillett et al. 2008): :func:`planting_grid_stems`
-fuses each crop's stem with the grid its row's other crops put it on.
+Along a row, transplanted crops stand at the planting distance (003_ §2: 0.3 m); the
+intra-row weeder that 003_ cites (Tillett et al. 2008) matches plants to that grid.
+:func:`planting_grid_stems` fuses each crop's stem with the grid its row's other crops put
+it on.
 """
 
 from __future__ import annotations
