@@ -16,6 +16,13 @@ error ≤ 0.7° mean; 002_ reported 3.85 / 3.00 cm mean and 2.44 / 1.92 cm SD (O
                                           [--pitch 38] [--goal-smoothing 1] [--history-frames 10]
                                           [--local-fit-joint 0] [--no-odometry] [--seeds 6]
                                           [--seed-list 2001,...,2006] [--paths s,o]
+                                          [--floors]
+
+``--floors`` also replays each run's trajectory with the references of
+:mod:`cropsight.eval.steering_floor` (the stage's estimator on the true plant centres; the
+field generator's own row family fitted to every plant centre in the window; the true
+shape with only its offset fitted) and prints their steering error against the same
+pure-pursuit reference: how much of the error the plants' jitter leaves to any estimator.
 
 ``--no-odometry --goal-smoothing 0.5`` reproduces the stage before the odometry carry-over.
 """
@@ -28,6 +35,7 @@ import time
 import numpy as np
 
 from cropsight.eval.closedloop import ClosedLoopConfig, simulate_rows
+from cropsight.eval.steering_floor import FLOOR_ESTIMATORS, replay_floors
 from cropsight.rows import RowsConfig
 
 #: field seeds of the six runs per path (tests use 0-11)
@@ -67,6 +75,8 @@ def main() -> None:
                     help="comma-separated field seeds instead of SEEDS (e.g. the held-out "
                          "2001,2002,...,2006); --seeds then takes the first n of them")
     ap.add_argument("--paths", default="s,o", help="comma-separated paths (s, o, straight)")
+    ap.add_argument("--floors", action="store_true",
+                    help="also print the steering-error floors replayed along each run")
     args = ap.parse_args()
     extra = {} if args.camera_forward is None else {"camera_forward_m": args.camera_forward}
     if args.pitch is not None:
@@ -87,7 +97,7 @@ def main() -> None:
     steps_of = {"s": args.steps_s, "o": args.steps_o, "straight": args.steps_s}
     for path in args.paths.split(","):
         steps = steps_of[path]
-        pooled_e, rows = [], []
+        pooled_e, rows, floors = [], [], {k: [] for k in FLOOR_ESTIMATORS}
         started = time.perf_counter()
         for seed in seeds[:args.seeds]:
             cfg = ClosedLoopConfig(path=path, steps=steps, seed=seed, sensor=args.sensor,
@@ -104,6 +114,14 @@ def main() -> None:
                   f"{s['steering_bias_deg']:+5.2f}°)  meas err e "
                   f"{100 * s['e_measure_error_mean_m']:5.2f} cm ψ "
                   f"{s['psi_measure_error_mean_deg']:5.2f}°  ok {s['ok_ratio']:.2f}", flush=True)
+            if args.floors:
+                f = replay_floors(run)
+                err = {k: f[k] - f["reference"] for k in FLOOR_ESTIMATORS}
+                for k in FLOOR_ESTIMATORS:
+                    floors[k].append(float(np.nanmean(np.abs(err[k]))))
+                print("    floors (steering error, bias): " + "  ".join(
+                    f"{k} {np.nanmean(np.abs(v)):.2f}° ({np.nanmean(v):+.2f}°)"
+                    for k, v in err.items()), flush=True)
         e = np.abs(np.concatenate(pooled_e)) * 100
         steer = np.mean([s["steering_error_mean_deg"] for s in rows])
         took = time.perf_counter() - started
@@ -114,6 +132,9 @@ def main() -> None:
               f"(≤ {TARGET_STEER_DEG}); runs within ±10 cm: "
               f"{sum(s['max_abs_e_m'] <= TARGET_MAX_E_CM / 100 for s in rows)}/{len(rows)}",
               flush=True)
+        if args.floors:
+            print(f"{path.upper()} floors, mean steering error over the runs: " + "  ".join(
+                f"{k} {np.mean(v):.2f}°" for k, v in floors.items()), flush=True)
 
 
 if __name__ == "__main__":
