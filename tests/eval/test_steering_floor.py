@@ -44,6 +44,7 @@ def test_oracles_are_exact_on_plants_on_their_rows(short_run):
     # the generator's own family fitted to plants on the centre lines is the true path
     assert _error(floors, "family_oracle") < 0.05
     assert _error(floors, "offset_oracle") < 0.05
+    assert _error(floors, "family_oracle_seen") < 0.05
     # the stage's own estimator on noise-free plants: its model error only (measured
     # S 0.20°, O 0.02° on these 12 steps)
     assert _error(floors, "stage_on_plants") < 0.3
@@ -57,9 +58,13 @@ def test_floors_on_the_jittered_field(short_run):
     # plants 3 cm off their rows leave even the oracles off the true path (measured on
     # these 12 steps: family S 0.67° / O 1.28°, offset 0.32° / 0.21°; 1 cm of lateral goal
     # error is 1.2° of σ at the 1 m look-ahead)
-    for name in ("family_oracle", "offset_oracle"):
+    for name in ("family_oracle", "offset_oracle", "family_oracle_seen"):
         assert 5 * _error(exact, name) < _error(floors, name) < 2.0
     assert np.array_equal(floors["stage"], [s["steering_deg"] for s in short_run.series])
+    # the camera has not yet seen every plant of the window (those behind its first view,
+    # those outside its field of view), so the seen-plant references differ
+    assert not np.allclose(floors["stage_on_seen_plants"], floors["stage_on_plants"],
+                           equal_nan=True)
 
 
 def test_plant_rows_match_the_generator(short_run):

@@ -17,7 +17,12 @@ module measures references that isolate the parts:
   A sin(ωy + φ); O: concentric circles of radius R − kΔ; straight: parallel lines), then
   pure pursuit on it: an estimator that knows the generator's model and sees every
   plant, also those outside the camera's view;
-- ``offset_oracle``: the true shape, only the lateral offset fitted to the same plants.
+- ``offset_oracle``: the true shape, only the lateral offset fitted to the same plants;
+- ``stage_on_seen_plants`` and ``family_oracle_seen``: the first two restricted to the
+  plants the camera has had in view (any frame of the run so far, inside the frame's
+  horizontal field of view and between the view's near edge and ``window_far_m``): the
+  floor of a camera-based estimate whose perception is perfect (the rows inside a curve
+  leave the view first).
 
 The window follows the stage: ``follow.history_behind_m`` behind the camera foot (or the
 nearest ground seen so far in the run) to ``follow.window_far_m`` ahead,
@@ -42,7 +47,8 @@ from cropsight.units import deg_to_rad, rad_to_deg
 
 __all__ = ["FLOOR_ESTIMATORS", "plant_rows", "field_plants", "replay_floors"]
 
-FLOOR_ESTIMATORS = ("stage_on_plants", "family_oracle", "offset_oracle")
+FLOOR_ESTIMATORS = ("stage_on_plants", "family_oracle", "offset_oracle",
+                    "stage_on_seen_plants", "family_oracle_seen")
 #: the oracles' robust loss (soft L1) scale, m: a plant off its row by more is down-weighted
 ORACLE_LOSS_SCALE_M = 0.05
 #: sampling step of the oracles' fitted centre line, m
@@ -74,6 +80,18 @@ def _ground_axes(step: dict[str, Any], camera_forward_m: float):
     ex = np.array([math.cos(h), -math.sin(h)])
     ey = np.array([math.sin(h), math.cos(h)])
     return np.array([step["x_m"], step["y_m"]]) + camera_forward_m * ey, ex, ey
+
+
+def _in_view(run: ClosedLoopRun, ground_m: np.ndarray, near_m: float, far_m: float
+             ) -> np.ndarray:
+    """(P,) bool: ground points (P, 2) of a step's ground frame inside the camera's
+    horizontal field of view between ``near_m`` and ``far_m`` ahead of the foot."""
+    cfg = run.config
+    p = deg_to_rad(cfg.camera_pitch_deg)
+    depth = ground_m[:, 1] * math.cos(p) + cfg.camera_height_m * math.sin(p)
+    half = math.tan(deg_to_rad(cfg.hfov_deg) / 2)
+    return ((ground_m[:, 1] >= near_m) & (ground_m[:, 1] <= far_m)
+            & (np.abs(ground_m[:, 0]) <= depth * half))
 
 
 def _nearest_view_m(run: ClosedLoopRun) -> float:
@@ -155,27 +173,34 @@ def replay_floors(run: ClosedLoopRun, plants_m: np.ndarray | None = None,
     step_m = cfg.speed_m_s * cfg.time_step_s
     view = _nearest_view_m(run)
     out = {k: np.full(len(run.series), math.nan) for k in FLOOR_ESTIMATORS}
+    seen = np.zeros(len(plants), dtype=bool)
     for i, st in enumerate(run.series):
         foot, ex, ey = _ground_axes(st, cfg.camera_forward_m)
         rel = plants - foot
         g = np.stack([rel @ ex, rel @ ey], axis=1)
+        seen |= _in_view(run, g, view, fc.window_far_m)
         # the stage keeps cells history_behind_m behind the foot, once it has seen them
         near = max(-fc.history_behind_m, view - i * step_m)
-        sel = ((g[:, 1] >= near) & (g[:, 1] <= fc.window_far_m)
-               & (np.abs(g[:, 0]) <= fc.window_half_width_m))
-        cells = (g[sel][:, None, :] + blob[None]).reshape(-1, 2)
-        row = fit_followed_row(np.column_stack([cells, np.full(len(cells), 0.1)]), fc,
-                               x_ref_m=x_ref, y_ref_m=y_ref)
-        gx, gy = row.goal_point_m(pp.config.lookahead_m, x_ref, stage.steering.goal_local_width_m)
-        if math.isfinite(gx):
-            out["stage_on_plants"][i] = float(rad_to_deg(pp.steer_goal_rad(x_ref - gx,
-                                                                           gy - row.y_ref_m)))
+        window = ((g[:, 1] >= near) & (g[:, 1] <= fc.window_far_m)
+                  & (np.abs(g[:, 0]) <= fc.window_half_width_m))
         pose = (st["x_m"], st["y_m"], st["heading_deg"])
-        for name, offset_only in (("family_oracle", False), ("offset_oracle", True)):
-            m = sel & near_rows
-            path = _oracle_curve(run, plants[m], rows[m], offset_only)
-            if path is not None:
-                out[name][i] = true_pursuit_steer_deg(path, *pose, pp)
+        for suffix, sel in (("", window), ("_seen", window & seen)):
+            cells = (g[sel][:, None, :] + blob[None]).reshape(-1, 2)
+            row = fit_followed_row(np.column_stack([cells, np.full(len(cells), 0.1)]), fc,
+                                   x_ref_m=x_ref, y_ref_m=y_ref)
+            gx, gy = row.goal_point_m(pp.config.lookahead_m, x_ref,
+                                      stage.steering.goal_local_width_m)
+            name = "stage_on_seen_plants" if suffix else "stage_on_plants"
+            if math.isfinite(gx):
+                out[name][i] = float(rad_to_deg(pp.steer_goal_rad(x_ref - gx,
+                                                                  gy - row.y_ref_m)))
+            oracles = (("family_oracle", False),) if suffix else (
+                ("family_oracle", False), ("offset_oracle", True))
+            for base, offset_only in oracles:
+                m = sel & near_rows
+                path = _oracle_curve(run, plants[m], rows[m], offset_only)
+                if path is not None:
+                    out[base + suffix][i] = true_pursuit_steer_deg(path, *pose, pp)
     out["reference"] = np.array([s["steering_true_deg"] for s in run.series], dtype=float)
     out["stage"] = np.array([s["steering_deg"] for s in run.series], dtype=float)
     return out
