@@ -19,10 +19,11 @@ module measures references that isolate the parts:
   plant, also those outside the camera's view;
 - ``offset_oracle``: the true shape, only the lateral offset fitted to the same plants;
 - ``stage_on_seen_plants`` and ``family_oracle_seen``: the first two restricted to the
-  plants the camera has had in view (any frame of the run so far, inside the frame's
-  horizontal field of view and between the view's near edge and ``window_far_m``): the
-  floor of a camera-based estimate whose perception is perfect (the rows inside a curve
-  leave the view first).
+  plants the camera has had in view (in any frame of the run so far, some of the plant
+  within the frame's field of view: its centre within the field's largest plant radius
+  of the view's side and near edges, and at most ``window_far_m`` ahead): the floor of a
+  camera-based estimate whose perception is perfect (the rows inside a curve leave the
+  view first).
 
 The window follows the stage: ``follow.history_behind_m`` behind the camera foot (or the
 nearest ground seen so far in the run) to ``follow.window_far_m`` ahead,
@@ -82,16 +83,19 @@ def _ground_axes(step: dict[str, Any], camera_forward_m: float):
     return np.array([step["x_m"], step["y_m"]]) + camera_forward_m * ey, ex, ey
 
 
-def _in_view(run: ClosedLoopRun, ground_m: np.ndarray, near_m: float, far_m: float
-             ) -> np.ndarray:
+def _in_view(run: ClosedLoopRun, ground_m: np.ndarray, near_m: float, far_m: float,
+             margin_m: float = 0.0) -> np.ndarray:
     """(P,) bool: ground points (P, 2) of a step's ground frame inside the camera's
-    horizontal field of view between ``near_m`` and ``far_m`` ahead of the foot."""
+    horizontal field of view between ``near_m`` and ``far_m`` ahead of the foot, or
+    within ``margin_m`` of its side and near edges."""
     cfg = run.config
     p = deg_to_rad(cfg.camera_pitch_deg)
     depth = ground_m[:, 1] * math.cos(p) + cfg.camera_height_m * math.sin(p)
     half = math.tan(deg_to_rad(cfg.hfov_deg) / 2)
-    return ((ground_m[:, 1] >= near_m) & (ground_m[:, 1] <= far_m)
-            & (np.abs(ground_m[:, 0]) <= depth * half))
+    # the side edge |x| = depth·tan(hfov/2) is a line; its normal distance is cos(atan) ×
+    side = (np.abs(ground_m[:, 0]) - depth * half) / math.hypot(1.0, half * math.cos(p))
+    return ((ground_m[:, 1] >= near_m - margin_m) & (ground_m[:, 1] <= far_m)
+            & (side <= margin_m))
 
 
 def _nearest_view_m(run: ClosedLoopRun) -> float:
@@ -172,13 +176,14 @@ def replay_floors(run: ClosedLoopRun, plants_m: np.ndarray | None = None,
     blob = np.stack(np.meshgrid(offsets, offsets), axis=-1).reshape(-1, 2)
     step_m = cfg.speed_m_s * cfg.time_step_s
     view = _nearest_view_m(run)
+    plant_radius = float(cfg.scene_config().plant_radius_m[1])
     out = {k: np.full(len(run.series), math.nan) for k in FLOOR_ESTIMATORS}
     seen = np.zeros(len(plants), dtype=bool)
     for i, st in enumerate(run.series):
         foot, ex, ey = _ground_axes(st, cfg.camera_forward_m)
         rel = plants - foot
         g = np.stack([rel @ ex, rel @ ey], axis=1)
-        seen |= _in_view(run, g, view, fc.window_far_m)
+        seen |= _in_view(run, g, view, fc.window_far_m, plant_radius)
         # the stage keeps cells history_behind_m behind the foot, once it has seen them
         near = max(-fc.history_behind_m, view - i * step_m)
         window = ((g[:, 1] >= near) & (g[:, 1] <= fc.window_far_m)
