@@ -4,13 +4,14 @@ import numpy as np
 import pytest
 
 from cropsight.camera import Intrinsics, camera_pose
-from cropsight.errors import InputError
+from cropsight.errors import CalibrationError, InputError
 from cropsight.rows import (
     ElevationConfig,
     GroundConfig,
     confidence_image,
     edge_contours,
     elevation_image,
+    ground_frame_from_plane,
     ground_transform,
     heights_above_ground,
     rasterise_heights,
@@ -99,8 +100,39 @@ def test_confidence_image_eq4():
 def test_ground_transform_from_soil_and_mount(rows_scene):
     color, depth, intr, T_true, crop = rows_scene(pitch_deg=38.0)
     pts = intr.ray_grid() * depth[..., None]
-    T, source = ground_transform(pts, ~crop & np.isfinite(depth), None, GroundConfig())
+    soil = ~crop & np.isfinite(depth)
+    T, source = ground_transform(pts, soil, None, GroundConfig(camera_pitch_deg=38.0))
     assert source == "soil_fit"
     assert np.allclose(T, T_true, atol=1e-4)
+    # the origin lies on the vehicle's vertical from the mount pitch: a mount 3° off puts
+    # it h·tan 3° along y only (here 1 m × 0.052); the normal's foot is T_true
+    T35, _ = ground_transform(pts, soil, None, GroundConfig())
+    assert np.allclose(T35[:3, :3], T_true[:3, :3], atol=1e-4)
+    assert abs(T35[0, 3] - T_true[0, 3]) < 1e-4 and abs(T35[2, 3] - T_true[2, 3]) < 1e-4
+    dy = np.tan(np.radians(3.0))
+    assert T35[1, 3] - T_true[1, 3] == pytest.approx(dy, abs=2e-3)
+    Tn, _ = ground_transform(pts, soil, None, GroundConfig(origin_along="normal"))
+    assert np.allclose(Tn, T_true, atol=1e-4)
     T2, source2 = ground_transform(None, None, None, GroundConfig(camera_pitch_deg=38.0))
     assert source2 == "mount" and np.allclose(T2, T_true, atol=1e-9)
+
+
+def test_ground_origin_below_the_camera_on_a_tilted_plane():
+    # level camera frame pitched 38°: soil rolled by 2° about the forward axis, 1 m below
+    p, roll, h = np.radians(38.0), np.radians(2.0), 1.0
+    down = np.array([0.0, np.cos(p), np.sin(p)])  # the vehicle's down axis (camera frame)
+    forward = np.array([0.0, -np.sin(p), np.cos(p)])
+    right = np.array([1.0, 0.0, 0.0])
+    up = -down
+    n = np.cos(roll) * up + np.sin(roll) * right  # soil normal tilted toward the right
+    d = -h * float(n @ down)  # n·x + d = 0 passes h below the camera on its vertical
+    T = ground_frame_from_plane(n, d, forward, down)
+    foot = h * down  # the point of the plane on the camera's vertical
+    assert abs(float(n @ foot) + d) < 1e-12
+    assert np.allclose((T @ np.r_[foot, 1.0])[:3], 0.0, atol=1e-12)  # it is the origin
+    Tn = ground_frame_from_plane(n, d, forward)  # the normal's foot instead: the normal
+    # leans right, so the vertical's foot lies h·sin(roll) right of it (3.5 cm for 2°)
+    assert (Tn @ np.r_[foot, 1.0])[0] == pytest.approx(h * np.sin(roll), abs=1e-9)
+    assert np.allclose(T[:3, :3], Tn[:3, :3]) and T[2, 3] == pytest.approx(Tn[2, 3])
+    with pytest.raises(CalibrationError, match="down axis"):
+        ground_frame_from_plane(n, d, forward, -down)

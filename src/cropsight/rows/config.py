@@ -51,6 +51,17 @@ class GroundConfig(StageConfig):
     robust_inlier_m: float = Field(
         0.03, gt=0, description="inlier distance of the robust soil re-fit, m"
     )
+    origin_along: Literal["vertical", "normal"] = Field(
+        "vertical", description="the fitted ground frame's origin lies below the camera "
+        "along the vehicle's vertical (IMU attitude, else the mount pitch) or along the "
+        "fitted soil normal. The soil in view is not the soil under the robot: the "
+        "synthetic fields' 2 cm undulations tilt the fitted plane so that the normal's foot "
+        "moves up to 3 cm sideways (bench_closedloop S seeds 2002, 2003), which ψ, e and the "
+        "goal took for the robot's offset and the cell history carried from frame to "
+        "frame. bench_closedloop steering error / mean |e|, normal -> vertical: S 1.16° / "
+        "1.85 cm -> 1.09° / 1.88 cm, O 1.12° / 1.15 -> 1.00° / 1.09, held-out seeds "
+        "2001-2006 S 1.68° / 2.27 -> 1.44° / 2.05, O 0.85° / 0.97 -> 0.79° / 0.96",
+    )
 
 
 class ElevationConfig(StageConfig):

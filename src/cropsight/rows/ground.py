@@ -3,10 +3,14 @@
 Ground frame (DESIGN): z up (the fitted soil normal), y forward along travel, x right,
 origin on the ground below the camera. "Forward" is the robot's forward axis projected on
 the fitted plane: the level forward direction of the camera (from the IMU attitude, else
-from the mount pitch). Projecting the optical axis instead (``extrinsics_from_plane``)
-turns the frame by ε·tan(pitch) when the local soil is rolled by ε, a heading error of
-≈ 0.8° per degree of soil roll at 38° pitch; the level forward axis lies (nearly) in the
-plane, so its projection moves only to second order.
+from the mount pitch). "Below" is along the vehicle's vertical (the same IMU attitude or
+mount), not along the fitted normal (``GroundConfig.origin_along``): the soil in view is
+not the soil under the robot, and a plane tilted ε off level puts the normal's foot
+h·tan ε sideways of the robot (1 m × 1° = 1.7 cm), which ψ, e and the pure-pursuit goal
+would take for the robot's own offset. Projecting the optical axis instead
+(``extrinsics_from_plane``) turns the frame by ε·tan(pitch) when the local soil is rolled
+by ε, a heading error of ≈ 0.8° per degree of soil roll at 38° pitch; the level forward
+axis lies (nearly) in the plane, so its projection moves only to second order.
 """
 
 from __future__ import annotations
@@ -19,8 +23,8 @@ from cropsight.errors import CalibrationError, InputError
 from cropsight.rows.config import GroundConfig
 from cropsight.units import deg_to_rad
 
-__all__ = ["fit_soil_plane", "forward_axis", "ground_frame_from_plane", "ground_transform",
-           "mirror_symmetric_columns"]
+__all__ = ["down_axis", "fit_soil_plane", "forward_axis", "ground_frame_from_plane",
+           "ground_transform", "mirror_symmetric_columns"]
 
 #: closest a soil plane may pass the camera centre, m (closer: not the ground below it)
 MIN_CAMERA_HEIGHT_M = 0.05
@@ -56,10 +60,24 @@ def forward_axis(attitude: np.ndarray | None, config: GroundConfig) -> np.ndarra
     return np.array([0.0, -np.sin(p), np.cos(p)])
 
 
+def down_axis(attitude: np.ndarray | None, config: GroundConfig) -> np.ndarray:
+    """The vehicle's (level) down direction in camera coordinates (3,) unit: from the IMU
+    ``attitude`` (R_level_camera) when given, else from the mount pitch: (0, cos p, sin p)
+    for a camera pitched p below the horizon (perpendicular to :func:`forward_axis`)."""
+    if attitude is not None:
+        R = level_attitude(np.asarray(attitude, dtype=np.float64))
+        return R.T @ np.array([0.0, 0.0, -1.0])
+    p = deg_to_rad(config.camera_pitch_deg)
+    return np.array([0.0, np.cos(p), np.sin(p)])
+
+
 def ground_frame_from_plane(normal_camera: np.ndarray, d_m: float,
-                            forward_camera: np.ndarray) -> np.ndarray:
+                            forward_camera: np.ndarray,
+                            down_camera: np.ndarray | None = None) -> np.ndarray:
     """``T_ground_camera`` (4×4) from the plane ``n·p + d = 0`` (camera frame): z = up
-    normal, y = ``forward_camera`` projected on the plane, x = y × z, origin the camera foot.
+    normal, y = ``forward_camera`` projected on the plane, x = y × z; origin the camera
+    foot along the normal, or with ``down_camera`` (3,) where the ray from the camera
+    along it meets the plane (the camera then sits at (−x₀, −y₀, d) in the ground frame).
     """
     n = np.asarray(normal_camera, dtype=np.float64).reshape(3)
     f = np.asarray(forward_camera, dtype=np.float64).reshape(3)
@@ -78,7 +96,13 @@ def ground_frame_from_plane(normal_camera: np.ndarray, d_m: float,
     y /= np.linalg.norm(y)
     x = np.cross(y, n)
     R_ground_camera = np.stack([x, y, n])  # rows: ground axes in camera coordinates
-    return make_transform(R_ground_camera, [0.0, 0.0, d])
+    if down_camera is None:
+        return make_transform(R_ground_camera, [0.0, 0.0, d])
+    down = R_ground_camera @ np.asarray(down_camera, dtype=np.float64).reshape(3)
+    if not np.isfinite(down).all() or down[2] > -MIN_FORWARD_IN_PLANE * np.linalg.norm(down):
+        raise CalibrationError("the vehicle's down axis does not point into the soil plane")
+    foot = np.array([0.0, 0.0, d]) - d / down[2] * down  # z = 0: where the ray meets it
+    return make_transform(R_ground_camera, [-foot[0], -foot[1], d])
 
 
 def fit_soil_plane(
@@ -125,7 +149,8 @@ def ground_transform(
     """``T_ground_camera`` (4×4) and where it came from (``"soil_fit"`` or ``"mount"``).
 
     With ``source='soil_fit'`` and enough soil points the fitted plane gives the pose
-    (:func:`ground_frame_from_plane` with :func:`forward_axis`); otherwise the IMU
+    (:func:`ground_frame_from_plane` with :func:`forward_axis` and, with
+    ``origin_along='vertical'``, :func:`down_axis`); otherwise the IMU
     ``attitude`` (R_level_camera, yaw dropped) or ``camera_pitch_deg`` with
     ``camera_height_m``.
     """
@@ -134,7 +159,9 @@ def ground_transform(
         if plane is not None:
             try:
                 forward = forward_axis(attitude, config)
-                return ground_frame_from_plane(plane[0], plane[1], forward), "soil_fit"
+                down = down_axis(attitude, config) if config.origin_along == "vertical" \
+                    else None
+                return ground_frame_from_plane(plane[0], plane[1], forward, down), "soil_fit"
             except CalibrationError:
                 pass
     if attitude is not None:
