@@ -92,7 +92,8 @@ def _in_view(run: ClosedLoopRun, ground_m: np.ndarray, near_m: float, far_m: flo
     p = deg_to_rad(cfg.camera_pitch_deg)
     depth = ground_m[:, 1] * math.cos(p) + cfg.camera_height_m * math.sin(p)
     half = math.tan(deg_to_rad(cfg.hfov_deg) / 2)
-    # the side edge |x| = depth·tan(hfov/2) is a line; its normal distance is cos(atan) ×
+    # signed distance (m, + outside) to the view's side edge |x| = depth·tan(hfov/2),
+    # a line in the ground plane
     side = (np.abs(ground_m[:, 0]) - depth * half) / math.hypot(1.0, half * math.cos(p))
     return ((ground_m[:, 1] >= near_m - margin_m) & (ground_m[:, 1] <= far_m)
             & (side <= margin_m))

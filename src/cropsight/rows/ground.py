@@ -6,7 +6,7 @@ the fitted plane: the level forward direction of the camera (from the IMU attitu
 from the mount pitch). "Below" is along the vehicle's vertical (the same IMU attitude or
 mount), not along the fitted normal (``GroundConfig.origin_along``): the soil in view is
 not the soil under the robot, and a plane tilted ε off level puts the normal's foot
-h·tan ε sideways of the robot (1 m × 1° = 1.7 cm), which ψ, e and the pure-pursuit goal
+h·sin ε sideways of the robot (1 m × 1° = 1.7 cm), which ψ, e and the pure-pursuit goal
 would take for the robot's own offset. Projecting the optical axis instead
 (``extrinsics_from_plane``) turns the frame by ε·tan(pitch) when the local soil is rolled
 by ε, a heading error of ≈ 0.8° per degree of soil roll at 38° pitch; the level forward
@@ -30,6 +30,9 @@ __all__ = ["down_axis", "fit_soil_plane", "forward_axis", "ground_frame_from_pla
 MIN_CAMERA_HEIGHT_M = 0.05
 #: smallest in-plane length of the forward axis (it must not be the plane normal)
 MIN_FORWARD_IN_PLANE = 0.1
+#: smallest share of the vehicle's down axis pointing into the soil plane (its ray must
+#: meet the plane below the camera, not run along it)
+MIN_DOWN_INTO_PLANE = 0.1
 
 
 def mirror_symmetric_columns(width: int, stride: int) -> np.ndarray:
@@ -99,7 +102,7 @@ def ground_frame_from_plane(normal_camera: np.ndarray, d_m: float,
     if down_camera is None:
         return make_transform(R_ground_camera, [0.0, 0.0, d])
     down = R_ground_camera @ np.asarray(down_camera, dtype=np.float64).reshape(3)
-    if not np.isfinite(down).all() or down[2] > -MIN_FORWARD_IN_PLANE * np.linalg.norm(down):
+    if not np.isfinite(down).all() or down[2] > -MIN_DOWN_INTO_PLANE * np.linalg.norm(down):
         raise CalibrationError("the vehicle's down axis does not point into the soil plane")
     foot = np.array([0.0, 0.0, d]) - d / down[2] * down  # z = 0: where the ray meets it
     return make_transform(R_ground_camera, [-foot[0], -foot[1], d])
