@@ -161,6 +161,14 @@ class RowPath:
     points_m: np.ndarray
     tangents: np.ndarray
 
+    @classmethod
+    def from_points(cls, points_m: np.ndarray) -> RowPath:
+        """A path through ``points_m`` (N, 2) m in driving order, tangents by differences."""
+        pts = np.asarray(points_m, dtype=np.float64)
+        tan = np.gradient(pts, axis=0)
+        tan /= np.linalg.norm(tan, axis=1, keepdims=True)
+        return cls(pts, tan)
+
 
 def followed_row_path(scene: RowsSceneConfig, row: int) -> RowPath:
     """Dense centre line of ``row`` (the truth of e and ψ)."""
@@ -168,10 +176,7 @@ def followed_row_path(scene: RowsSceneConfig, row: int) -> RowPath:
     start = 0.0 if scene.path == "o" else scene.grid_extent_m()[2]
     s = np.arange(start, length + TRUTH_SAMPLE_M, TRUTH_SAMPLE_M)
     x, y = scene.row_point(row, s)
-    pts = np.stack([x, y], axis=1)
-    tan = np.gradient(pts, axis=0)
-    tan /= np.linalg.norm(tan, axis=1, keepdims=True)
-    return RowPath(pts, tan)
+    return RowPath.from_points(np.stack([x, y], axis=1))
 
 
 def true_row_pose(path: RowPath, x_m: float, y_m: float, heading_deg: float

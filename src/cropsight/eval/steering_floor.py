@@ -40,7 +40,12 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from cropsight.errors import InputError
-from cropsight.eval.closedloop import ClosedLoopRun, RowPath, true_pursuit_steer_deg
+from cropsight.eval.closedloop import (
+    ClosedLoopRun,
+    RowPath,
+    true_pursuit_steer_deg,
+    vehicle_pose,
+)
 from cropsight.rows import PurePursuit
 from cropsight.rows.follow import fit_followed_row
 from cropsight.synth.rows import build_rows_scene
@@ -77,10 +82,9 @@ def plant_rows(run: ClosedLoopRun, plants_m: np.ndarray) -> np.ndarray:
 
 def _ground_axes(step: dict[str, Any], camera_forward_m: float):
     """(camera foot (2,), x axis (2,), y axis (2,)) of a step's ground frame in the world."""
-    h = deg_to_rad(step["heading_deg"])
-    ex = np.array([math.cos(h), -math.sin(h)])
-    ey = np.array([math.sin(h), math.cos(h)])
-    return np.array([step["x_m"], step["y_m"]]) + camera_forward_m * ey, ex, ey
+    T = vehicle_pose(step["x_m"], step["y_m"], step["heading_deg"])
+    ex, ey = T[:2, 0], T[:2, 1]
+    return T[:2, 3] + camera_forward_m * ey, ex, ey
 
 
 def _in_view(run: ClosedLoopRun, ground_m: np.ndarray, near_m: float, far_m: float,
@@ -147,9 +151,7 @@ def _oracle_curve(run: ClosedLoopRun, world: np.ndarray, k: np.ndarray,
         else:
             xx = x_followed + q[0] + q[2] * np.sin(q[3] * yy + q[4])
         pts = np.stack([xx, yy], axis=1)
-    tan = np.gradient(pts, axis=0)
-    tan /= np.linalg.norm(tan, axis=1, keepdims=True)
-    return RowPath(pts, tan)
+    return RowPath.from_points(pts)
 
 
 def replay_floors(run: ClosedLoopRun, plants_m: np.ndarray | None = None,
